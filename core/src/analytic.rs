@@ -1,0 +1,235 @@
+//! Analytic test problems with a constraint that plays the role of the fatigue check:
+//! they exercise the genetic algorithm and the distributed evaluation with known optima.
+//!
+//! * Constrained Rastrigin: f(x) = 10 n + sum(x_i^2 - 10 cos(2 pi x_i)) over the active
+//!   genes, feasible when sum(x_i) >= `min_sum` (margin: sum(x_i) - min_sum).
+//! * Constrained Himmelblau: f(x, y) = (x^2 + y - 11)^2 + (x + y^2 - 7)^2, feasible when
+//!   x^2 + y^2 <= `radius`^2 (margin: radius - |(x, y)|). With the default radius 3 all four
+//!   unconstrained minima lie outside, so the optimum is on the constraint boundary.
+//!
+//! `cost_ms` adds a fixed wall time per evaluation to mimic an expensive evaluation in
+//! distribution tests; it does not change the values.
+
+use crate::evaluation::{Evaluator, Outcome};
+use crate::genome::GenomeSchema;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::time::Duration;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RastriginConfig {
+    /// Feasible when the sum of the active genes is at least this value.
+    #[serde(default = "default_min_sum")]
+    pub min_sum: f64,
+    /// Simulated evaluation cost in milliseconds (0: none).
+    #[serde(default)]
+    pub cost_ms: u64,
+}
+
+fn default_min_sum() -> f64 {
+    1.0
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HimmelblauConfig {
+    /// Feasible inside the disc of this radius around the origin.
+    #[serde(default = "default_radius")]
+    pub radius: f64,
+    /// Simulated evaluation cost in milliseconds (0: none).
+    #[serde(default)]
+    pub cost_ms: u64,
+}
+
+fn default_radius() -> f64 {
+    3.0
+}
+
+/// Rastrigin function of the given values.
+pub fn rastrigin(values: &[f64]) -> f64 {
+    10.0 * values.len() as f64
+        + values
+            .iter()
+            .map(|x| x * x - 10.0 * (2.0 * PI * x).cos())
+            .sum::<f64>()
+}
+
+/// Himmelblau function.
+pub fn himmelblau(x: f64, y: f64) -> f64 {
+    (x * x + y - 11.0).powi(2) + (x + y * y - 7.0).powi(2)
+}
+
+fn simulate_cost(cost_ms: u64) {
+    if cost_ms > 0 {
+        std::thread::sleep(Duration::from_millis(cost_ms));
+    }
+}
+
+/// Objective values of [`ConstrainedRastrigin`], in order.
+pub const RASTRIGIN_OBJECTIVES: [&str; 2] = ["rastrigin", "sum"];
+/// Objective values of [`ConstrainedHimmelblau`], in order.
+pub const HIMMELBLAU_OBJECTIVES: [&str; 2] = ["himmelblau", "radius"];
+
+pub struct ConstrainedRastrigin {
+    schema: GenomeSchema,
+    config: RastriginConfig,
+}
+
+impl ConstrainedRastrigin {
+    pub fn new(schema: GenomeSchema, config: RastriginConfig) -> Self {
+        Self { schema, config }
+    }
+}
+
+impl Evaluator for ConstrainedRastrigin {
+    fn evaluate(&self, genome: &[f64]) -> Outcome {
+        if let Err(e) = self.schema.check(genome) {
+            return Outcome::error(e.to_string());
+        }
+        simulate_cost(self.config.cost_ms);
+        let active: Vec<f64> = self
+            .schema
+            .canonical(genome)
+            .into_iter()
+            .flatten()
+            .collect();
+        let sum: f64 = active.iter().sum();
+        let margin = sum - self.config.min_sum;
+        let diagnostics = vec![("active_genes".to_string(), active.len() as f64)];
+        if margin < 0.0 {
+            return Outcome::Infeasible {
+                reason: format!(
+                    "sum of genes {sum} is below the minimum {}",
+                    self.config.min_sum
+                ),
+                margin,
+                diagnostics,
+            };
+        }
+        Outcome::Feasible {
+            objectives: vec![rastrigin(&active), sum],
+            diagnostics,
+        }
+    }
+}
+
+pub struct ConstrainedHimmelblau {
+    schema: GenomeSchema,
+    config: HimmelblauConfig,
+}
+
+impl ConstrainedHimmelblau {
+    pub fn new(schema: GenomeSchema, config: HimmelblauConfig) -> Self {
+        Self { schema, config }
+    }
+}
+
+impl Evaluator for ConstrainedHimmelblau {
+    fn evaluate(&self, genome: &[f64]) -> Outcome {
+        if let Err(e) = self.schema.check(genome) {
+            return Outcome::error(e.to_string());
+        }
+        simulate_cost(self.config.cost_ms);
+        let (x, y) = (genome[0], genome[1]);
+        let r = x.hypot(y);
+        let margin = self.config.radius - r;
+        if margin < 0.0 {
+            return Outcome::Infeasible {
+                reason: format!(
+                    "point lies {r} from the origin, outside the radius {}",
+                    self.config.radius
+                ),
+                margin,
+                diagnostics: vec![],
+            };
+        }
+        Outcome::Feasible {
+            objectives: vec![himmelblau(x, y), r],
+            diagnostics: vec![],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::genome::GeneSpec;
+
+    fn schema(n: usize, lower: f64, upper: f64) -> GenomeSchema {
+        GenomeSchema::new(
+            (0..n)
+                .map(|i| GeneSpec {
+                    name: format!("x{i}"),
+                    lower,
+                    upper,
+                    integer: false,
+                    active_when: None,
+                })
+                .collect(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn rastrigin_known_values() {
+        assert_eq!(rastrigin(&[0.0, 0.0, 0.0]), 0.0);
+        // At integer points cos(2 pi k) = 1, so f = sum k^2.
+        assert!((rastrigin(&[1.0, -2.0]) - 5.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn himmelblau_minima_are_zero() {
+        for (x, y) in [
+            (3.0, 2.0),
+            (-2.805118, 3.131312),
+            (-3.779310, -3.283186),
+            (3.584428, -1.848126),
+        ] {
+            assert!(
+                himmelblau(x, y) < 1e-9,
+                "f({x}, {y}) = {}",
+                himmelblau(x, y)
+            );
+        }
+    }
+
+    #[test]
+    fn constraint_decides_feasibility() {
+        let p = ConstrainedRastrigin::new(
+            schema(3, -5.12, 5.12),
+            RastriginConfig {
+                min_sum: 1.0,
+                cost_ms: 0,
+            },
+        );
+        assert!(p.evaluate(&[1.0, 0.0, 0.0]).is_feasible());
+        match p.evaluate(&[0.0, 0.0, 0.0]) {
+            Outcome::Infeasible { margin, .. } => assert_eq!(margin, -1.0),
+            other => panic!("expected infeasible, got {other:?}"),
+        }
+        let h = ConstrainedHimmelblau::new(
+            schema(2, -5.0, 5.0),
+            HimmelblauConfig {
+                radius: 3.0,
+                cost_ms: 0,
+            },
+        );
+        assert!(!h.evaluate(&[3.0, 2.0]).is_feasible());
+        assert!(h.evaluate(&[2.0, 2.0]).is_feasible());
+    }
+
+    #[test]
+    fn bad_genomes_give_error_outcomes() {
+        let p = ConstrainedRastrigin::new(
+            schema(2, -1.0, 1.0),
+            RastriginConfig {
+                min_sum: 0.0,
+                cost_ms: 0,
+            },
+        );
+        for genome in [vec![f64::NAN, 0.0], vec![0.0], vec![3.0, 0.0]] {
+            assert!(matches!(p.evaluate(&genome), Outcome::Error { .. }));
+        }
+    }
+}

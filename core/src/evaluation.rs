@@ -1,0 +1,56 @@
+//! The evaluation interface between the genetic algorithm and the physics: one trait,
+//! one outcome type. The death penalty of thesis 3.2.2 is expressed by
+//! [`Outcome::Infeasible`]: such a design never breeds and is never the best.
+
+use serde::{Deserialize, Serialize};
+
+/// What evaluating one design produced.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Outcome {
+    /// The design satisfies the constraint. `objectives` follow the order of
+    /// [`crate::EvaluationConfig::objective_names`]; `diagnostics` are named extra values worth keeping.
+    Feasible {
+        objectives: Vec<f64>,
+        diagnostics: Vec<(String, f64)>,
+    },
+    /// The design violates the constraint (for the wheel: the EN 13979-1 fatigue check).
+    /// `margin` is the signed constraint value, negative or zero when violated.
+    Infeasible {
+        reason: String,
+        margin: f64,
+        diagnostics: Vec<(String, f64)>,
+    },
+    /// The design could not be evaluated (bad genome, numerical failure). Treated as
+    /// infeasible by the genetic algorithm.
+    Error { message: String },
+}
+
+impl Outcome {
+    pub fn is_feasible(&self) -> bool {
+        matches!(self, Outcome::Feasible { .. })
+    }
+
+    /// Short status word used in result tables.
+    pub fn status(&self) -> &'static str {
+        match self {
+            Outcome::Feasible { .. } => "feasible",
+            Outcome::Infeasible { .. } => "infeasible",
+            Outcome::Error { .. } => "error",
+        }
+    }
+
+    pub fn error(message: impl Into<String>) -> Self {
+        Outcome::Error {
+            message: message.into(),
+        }
+    }
+}
+
+/// A problem ready to evaluate designs. Built once per evaluation config (the place for
+/// expensive candidate-independent work) and shared by all evaluations on a worker.
+pub trait Evaluator: Send + Sync {
+    /// Evaluates one design. Must be deterministic: the same genome gives the same outcome,
+    /// bit for bit, which the reproducibility of a seeded run relies on. Must not panic on
+    /// any genome; invalid ones give [`Outcome::Error`].
+    fn evaluate(&self, genome: &[f64]) -> Outcome;
+}

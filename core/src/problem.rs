@@ -1,0 +1,126 @@
+//! The evaluation config: the genes and the problem with all its parameters. This is the
+//! value a master sends to workers (named by its content hash) and from which a worker
+//! builds its [`Evaluator`] once.
+
+use crate::analytic::{
+    ConstrainedHimmelblau, ConstrainedRastrigin, HIMMELBLAU_OBJECTIVES, HimmelblauConfig,
+    RASTRIGIN_OBJECTIVES, RastriginConfig,
+};
+use crate::evaluation::Evaluator;
+use crate::genome::{GenomeSchema, SchemaError};
+use serde::{Deserialize, Serialize};
+
+/// The problem a run optimises, with its parameters. Externally tagged, so a run config
+/// says `[problem.constrained_rastrigin]` and the binary wire format can carry it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Problem {
+    ConstrainedRastrigin(RastriginConfig),
+    ConstrainedHimmelblau(HimmelblauConfig),
+}
+
+/// Everything a worker needs to evaluate genomes of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvaluationConfig {
+    pub genes: GenomeSchema,
+    pub problem: Problem,
+}
+
+impl EvaluationConfig {
+    /// Names of the objective values a feasible outcome carries, in order; a run minimises
+    /// one of them and records all.
+    pub fn objective_names(&self) -> Vec<String> {
+        let names: &[&str] = match &self.problem {
+            Problem::ConstrainedRastrigin(_) => &RASTRIGIN_OBJECTIVES,
+            Problem::ConstrainedHimmelblau(_) => &HIMMELBLAU_OBJECTIVES,
+        };
+        names.iter().map(|n| n.to_string()).collect()
+    }
+
+    /// Checks the config; errors name the field (as a path in the run config file).
+    pub fn validate(&self) -> Result<(), SchemaError> {
+        self.genes.validate()?;
+        let field = |name: &str, message: String| SchemaError {
+            field: format!("problem.{name}"),
+            message,
+        };
+        match &self.problem {
+            Problem::ConstrainedRastrigin(c) => {
+                if !c.min_sum.is_finite() {
+                    return Err(field("min_sum", "must be a finite number".into()));
+                }
+            }
+            Problem::ConstrainedHimmelblau(c) => {
+                if self.genes.len() != 2 {
+                    return Err(SchemaError {
+                        field: "genes".into(),
+                        message: format!(
+                            "constrained_himmelblau takes exactly 2 genes, got {}",
+                            self.genes.len()
+                        ),
+                    });
+                }
+                if self.genes.genes.iter().any(|g| g.active_when.is_some()) {
+                    return Err(SchemaError {
+                        field: "genes".into(),
+                        message: "constrained_himmelblau has no optional genes".into(),
+                    });
+                }
+                if !(c.radius.is_finite() && c.radius > 0.0) {
+                    return Err(field(
+                        "radius",
+                        format!("must be a finite number > 0, got {}", c.radius),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Builds the evaluator: the place where candidate-independent work is done once.
+    pub fn build_evaluator(&self) -> Result<Box<dyn Evaluator>, SchemaError> {
+        self.validate()?;
+        Ok(match &self.problem {
+            Problem::ConstrainedRastrigin(c) => {
+                Box::new(ConstrainedRastrigin::new(self.genes.clone(), c.clone()))
+            }
+            Problem::ConstrainedHimmelblau(c) => {
+                Box::new(ConstrainedHimmelblau::new(self.genes.clone(), c.clone()))
+            }
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::genome::GeneSpec;
+
+    #[test]
+    fn himmelblau_needs_two_genes() {
+        let gene = |n: &str| GeneSpec {
+            name: n.into(),
+            lower: -5.0,
+            upper: 5.0,
+            integer: false,
+            active_when: None,
+        };
+        let mut config = EvaluationConfig {
+            genes: GenomeSchema {
+                genes: vec![gene("x"), gene("y"), gene("z")],
+            },
+            problem: Problem::ConstrainedHimmelblau(HimmelblauConfig {
+                radius: 3.0,
+                cost_ms: 0,
+            }),
+        };
+        assert_eq!(config.validate().unwrap_err().field, "genes");
+        config.genes.genes.pop();
+        assert!(config.build_evaluator().is_ok());
+        config.problem = Problem::ConstrainedHimmelblau(HimmelblauConfig {
+            radius: -1.0,
+            cost_ms: 0,
+        });
+        assert_eq!(config.validate().unwrap_err().field, "problem.radius");
+    }
+}

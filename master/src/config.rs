@@ -1,0 +1,500 @@
+//! The run config (TOML): what to optimise and how. Defaults follow the thesis (3.3:
+//! population 50, elite 5 %, crossover fraction 0.8, stall 1e-6 over 50 generations, 300
+//! generations). Every error names the field and the allowed values.
+
+use crate::ga::{GaSettings, default_elite_count};
+use quietwheel_core::{EvaluationConfig, GeneSpec, GenomeSchema, Problem};
+use quietwheel_protocol::messages::is_valid_id;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// The embedded default: what `quietwheel-master optimise` runs with no config file.
+pub const DEFAULT_CONFIG: &str = include_str!("../../configs/default.toml");
+
+/// A config problem, with the field it concerns.
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    #[error("{field}: {message}")]
+    Field { field: String, message: String },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+}
+
+fn field_error(field: &str, message: impl Into<String>) -> ConfigError {
+    ConfigError::Field {
+        field: field.to_string(),
+        message: message.into(),
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSection {
+    /// Name of the study; the run id starts with it.
+    #[serde(default = "default_name")]
+    pub name: String,
+    /// Seed of the genetic algorithm's random numbers.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// The objective value minimised, one of the problem's objectives.
+    pub objective: String,
+}
+
+fn default_name() -> String {
+    "run".into()
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaSection {
+    #[serde(default = "default_population")]
+    pub population: usize,
+    /// Default ceil(0.05 population).
+    #[serde(default)]
+    pub elite_count: Option<usize>,
+    #[serde(default = "default_crossover_fraction")]
+    pub crossover_fraction: f64,
+    #[serde(default = "default_max_generations")]
+    pub max_generations: u32,
+    #[serde(default = "default_stall_generations")]
+    pub stall_generations: u32,
+    #[serde(default = "default_function_tolerance")]
+    pub function_tolerance: f64,
+    #[serde(default = "one")]
+    pub mutation_scale: f64,
+    #[serde(default = "one")]
+    pub mutation_shrink: f64,
+    /// CSV file of initial genomes (a header row of gene names, one genome per row);
+    /// relative paths are relative to the config file. Missing rows are drawn uniformly.
+    #[serde(default)]
+    pub initial_population: Option<PathBuf>,
+}
+
+fn default_population() -> usize {
+    50
+}
+fn default_crossover_fraction() -> f64 {
+    0.8
+}
+fn default_max_generations() -> u32 {
+    300
+}
+fn default_stall_generations() -> u32 {
+    50
+}
+fn default_function_tolerance() -> f64 {
+    1e-6
+}
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for GaSection {
+    fn default() -> Self {
+        Self {
+            population: default_population(),
+            elite_count: None,
+            crossover_fraction: default_crossover_fraction(),
+            max_generations: default_max_generations(),
+            stall_generations: default_stall_generations(),
+            function_tolerance: default_function_tolerance(),
+            mutation_scale: 1.0,
+            mutation_shrink: 1.0,
+            initial_population: None,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DispatchSection {
+    /// Seconds a job may stay with one worker before it is given to another.
+    #[serde(default = "default_job_timeout")]
+    pub job_timeout_s: f64,
+    /// Assignments of one job (lost workers, deadlines) before it is recorded as an error.
+    #[serde(default = "default_max_attempts")]
+    pub max_attempts: u32,
+}
+
+fn default_job_timeout() -> f64 {
+    120.0
+}
+fn default_max_attempts() -> u32 {
+    5
+}
+
+impl Default for DispatchSection {
+    fn default() -> Self {
+        Self {
+            job_timeout_s: default_job_timeout(),
+            max_attempts: default_max_attempts(),
+        }
+    }
+}
+
+/// A whole run config file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    pub run: RunSection,
+    #[serde(default)]
+    pub ga: GaSection,
+    #[serde(default)]
+    pub dispatch: DispatchSection,
+    pub genes: Vec<GeneSpec>,
+    pub problem: Problem,
+}
+
+impl RunConfig {
+    /// Parses and validates a config text; `origin` names it in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Self, ConfigError> {
+        let config: RunConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Reads a config file; a relative initial-population path is resolved against it.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let mut config = Self::parse(&text, &path.display().to_string())?;
+        if let Some(file) = &config.ga.initial_population
+            && file.is_relative()
+        {
+            let base = path.parent().unwrap_or(Path::new("."));
+            config.ga.initial_population = Some(base.join(file));
+        }
+        Ok(config)
+    }
+
+    /// The embedded default config.
+    pub fn embedded_default() -> Self {
+        Self::parse(DEFAULT_CONFIG, "embedded default config")
+            .expect("the embedded default config is valid")
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a run config serialises to TOML")
+    }
+
+    /// What workers need: genes and problem.
+    pub fn evaluation(&self) -> EvaluationConfig {
+        EvaluationConfig {
+            genes: GenomeSchema {
+                genes: self.genes.clone(),
+            },
+            problem: self.problem.clone(),
+        }
+    }
+
+    /// Position of the minimised objective among the problem's objectives.
+    pub fn objective_index(&self) -> usize {
+        self.evaluation()
+            .objective_names()
+            .iter()
+            .position(|n| *n == self.run.objective)
+            .expect("validated objective")
+    }
+
+    pub fn ga_settings(&self) -> GaSettings {
+        let ga = &self.ga;
+        GaSettings {
+            population: ga.population,
+            elite_count: ga
+                .elite_count
+                .unwrap_or_else(|| default_elite_count(ga.population)),
+            crossover_fraction: ga.crossover_fraction,
+            max_generations: ga.max_generations,
+            stall_generations: ga.stall_generations,
+            function_tolerance: ga.function_tolerance,
+            mutation_scale: ga.mutation_scale,
+            mutation_shrink: ga.mutation_shrink,
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if !is_valid_id(&self.run.name) || self.run.name.len() > 40 {
+            return Err(field_error(
+                "run.name",
+                format!(
+                    "{:?} must be 1 to 40 letters, digits, '-', '_' or '.'",
+                    self.run.name
+                ),
+            ));
+        }
+        let evaluation = self.evaluation();
+        evaluation.validate().map_err(|e| ConfigError::Field {
+            field: e.field,
+            message: e.message,
+        })?;
+        let names = evaluation.objective_names();
+        if !names.contains(&self.run.objective) {
+            return Err(field_error(
+                "run.objective",
+                format!(
+                    "unknown objective {:?}; allowed: {}",
+                    self.run.objective,
+                    names.join(", ")
+                ),
+            ));
+        }
+        let ga = &self.ga;
+        if !(2..=100_000).contains(&ga.population) {
+            return Err(field_error(
+                "ga.population",
+                format!("must be between 2 and 100000, got {}", ga.population),
+            ));
+        }
+        if let Some(elite) = ga.elite_count
+            && elite >= ga.population
+        {
+            return Err(field_error(
+                "ga.elite_count",
+                format!(
+                    "must be between 0 and population - 1 = {}, got {elite}",
+                    ga.population - 1
+                ),
+            ));
+        }
+        if !(0.0..=1.0).contains(&ga.crossover_fraction) {
+            return Err(field_error(
+                "ga.crossover_fraction",
+                format!("must be between 0 and 1, got {}", ga.crossover_fraction),
+            ));
+        }
+        if !(1..=1_000_000).contains(&ga.max_generations) {
+            return Err(field_error(
+                "ga.max_generations",
+                format!("must be between 1 and 1000000, got {}", ga.max_generations),
+            ));
+        }
+        if !(1..=1_000_000).contains(&ga.stall_generations) {
+            return Err(field_error(
+                "ga.stall_generations",
+                format!(
+                    "must be between 1 and 1000000, got {}",
+                    ga.stall_generations
+                ),
+            ));
+        }
+        if !(ga.function_tolerance.is_finite() && ga.function_tolerance >= 0.0) {
+            return Err(field_error(
+                "ga.function_tolerance",
+                format!(
+                    "must be a finite number >= 0, got {}",
+                    ga.function_tolerance
+                ),
+            ));
+        }
+        if !(ga.mutation_scale.is_finite() && ga.mutation_scale >= 0.0) {
+            return Err(field_error(
+                "ga.mutation_scale",
+                format!("must be a finite number >= 0, got {}", ga.mutation_scale),
+            ));
+        }
+        if !(ga.mutation_shrink.is_finite() && (0.0..=1.0).contains(&ga.mutation_shrink)) {
+            return Err(field_error(
+                "ga.mutation_shrink",
+                format!("must be between 0 and 1, got {}", ga.mutation_shrink),
+            ));
+        }
+        let d = &self.dispatch;
+        if !(d.job_timeout_s.is_finite() && d.job_timeout_s > 0.0 && d.job_timeout_s <= 86_400.0) {
+            return Err(field_error(
+                "dispatch.job_timeout_s",
+                format!("must be > 0 and <= 86400 seconds, got {}", d.job_timeout_s),
+            ));
+        }
+        if !(1..=100).contains(&d.max_attempts) {
+            return Err(field_error(
+                "dispatch.max_attempts",
+                format!("must be between 1 and 100, got {}", d.max_attempts),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Reads an initial population: a CSV file whose header names genes of the schema (all
+/// of them, any order) and whose rows are genomes; each row is checked against the schema.
+pub fn read_initial_population(
+    path: &Path,
+    schema: &GenomeSchema,
+) -> Result<Vec<Vec<f64>>, ConfigError> {
+    let origin = format!("ga.initial_population ({})", path.display());
+    let bad = |message: String| ConfigError::Field {
+        field: origin.clone(),
+        message,
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| bad(e.to_string()))?;
+    let header = reader.headers().map_err(|e| bad(e.to_string()))?.clone();
+    let mut columns = Vec::new();
+    for gene in &schema.genes {
+        let Some(k) = header.iter().position(|h| h == gene.name) else {
+            return Err(bad(format!(
+                "the header has no column {:?}; it must name all genes: {}",
+                gene.name,
+                schema
+                    .genes
+                    .iter()
+                    .map(|g| g.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        };
+        columns.push(k);
+    }
+    let mut genomes = Vec::new();
+    for (row, record) in reader.records().enumerate() {
+        let record = record.map_err(|e| bad(e.to_string()))?;
+        let mut genome = Vec::with_capacity(columns.len());
+        for (&k, gene) in columns.iter().zip(&schema.genes) {
+            let text = record.get(k).unwrap_or("");
+            let value: f64 = text.parse().map_err(|_| {
+                bad(format!(
+                    "row {}: {} = {text:?} is not a number",
+                    row + 1,
+                    gene.name
+                ))
+            })?;
+            genome.push(value);
+        }
+        schema
+            .check(&genome)
+            .map_err(|e| bad(format!("row {}: {e}", row + 1)))?;
+        genomes.push(genome);
+    }
+    Ok(genomes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with(edit: &str) -> Result<RunConfig, ConfigError> {
+        let text = format!("{DEFAULT_CONFIG}\n{edit}");
+        RunConfig::parse(&text, "test")
+    }
+
+    fn field_of(result: Result<RunConfig, ConfigError>) -> String {
+        match result {
+            Err(ConfigError::Field { field, .. }) => field,
+            other => panic!("expected a field error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn embedded_default_is_valid() {
+        let c = RunConfig::embedded_default();
+        assert_eq!(
+            c.ga_settings().elite_count,
+            default_elite_count(c.ga.population)
+        );
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let base = RunConfig::embedded_default();
+        let mut c = base.clone();
+        c.ga.population = 1;
+        assert_eq!(field_of(c.validate().map(|_| c.clone())), "ga.population");
+        let mut c = base.clone();
+        c.run.objective = "loudness".into();
+        let err = c.validate().unwrap_err().to_string();
+        assert!(err.starts_with("run.objective"), "{err}");
+        assert!(err.contains("allowed: rastrigin, sum"), "{err}");
+        let mut c = base.clone();
+        c.genes[0].lower = 10.0;
+        assert_eq!(field_of(c.validate().map(|_| c.clone())), "genes[0].upper");
+        let mut c = base.clone();
+        c.ga.crossover_fraction = f64::NAN;
+        assert_eq!(
+            field_of(c.validate().map(|_| c.clone())),
+            "ga.crossover_fraction"
+        );
+        let mut c = base.clone();
+        c.dispatch.job_timeout_s = -1.0;
+        assert_eq!(
+            field_of(c.validate().map(|_| c.clone())),
+            "dispatch.job_timeout_s"
+        );
+        let mut c = base;
+        c.ga.elite_count = Some(c.ga.population);
+        assert_eq!(field_of(c.validate().map(|_| c.clone())), "ga.elite_count");
+    }
+
+    #[test]
+    fn unknown_fields_and_problems_are_parse_errors() {
+        let err = RunConfig::parse(
+            &DEFAULT_CONFIG.replace("[ga]", "[ga]\npopsize = 3"),
+            "x.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("popsize"), "{err}");
+        let err = RunConfig::parse(
+            &DEFAULT_CONFIG.replace("constrained_rastrigin", "wobbly"),
+            "x.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("constrained_himmelblau"), "{err}");
+        assert!(with("").is_ok());
+    }
+
+    #[test]
+    fn toml_round_trip() {
+        let c = RunConfig::embedded_default();
+        assert_eq!(RunConfig::parse(&c.to_toml(), "round trip").unwrap(), c);
+    }
+
+    #[test]
+    fn initial_population_file_is_checked() {
+        let dir = std::env::temp_dir().join(format!("qw-init-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let schema = RunConfig::embedded_default().evaluation().genes;
+        let names: Vec<&str> = schema.genes.iter().map(|g| g.name.as_str()).collect();
+        let good = dir.join("good.csv");
+        let mut text = names.iter().rev().cloned().collect::<Vec<_>>().join(",") + "\n";
+        text += &vec!["0.5"; names.len()].join(",");
+        text += "\n";
+        std::fs::write(&good, text).unwrap();
+        assert_eq!(
+            read_initial_population(&good, &schema).unwrap(),
+            vec![vec![0.5; names.len()]]
+        );
+        let bad = dir.join("bad.csv");
+        std::fs::write(
+            &bad,
+            format!(
+                "{}\n{}\n",
+                names.join(","),
+                vec!["99"; names.len()].join(",")
+            ),
+        )
+        .unwrap();
+        let err = read_initial_population(&bad, &schema)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("row 1") && err.contains("outside"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

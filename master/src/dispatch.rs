@@ -1,0 +1,710 @@
+//! The dispatcher: hands jobs to workers over Zenoh and collects their results.
+//!
+//! Pull, not broadcast: a worker grants credits and the master sends each job to exactly
+//! one worker holding credit, round-robin over them. A worker's liveliness token
+//! disappearing, or a job outliving its deadline, puts the job back at the front of the
+//! queue; after `max_attempts` assignments it is recorded as an error. The first result for
+//! a job wins; duplicates, late answers and results for unknown jobs are dropped by job id
+//! (their credit still counts). Results are handed back ordered by job index, never by
+//! arrival, which keeps seeded runs reproducible whatever the workers do.
+
+use quietwheel_core::EvaluationConfig;
+use quietwheel_core::Outcome;
+use quietwheel_protocol::messages::genome_digest;
+use quietwheel_protocol::{
+    ConfigHash, ConfigReply, Credit, Job, JobBatch, JobResult, ResultStatus, RunKeys, Timings,
+    WorkerHello, decode, encode,
+};
+use std::collections::{HashMap, HashSet, VecDeque};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use tokio::sync::mpsc;
+use tracing::{debug, info, warn};
+use zenoh::Session;
+use zenoh::Wait;
+use zenoh::liveliness::LivelinessToken;
+use zenoh::pubsub::Subscriber;
+use zenoh::qos::CongestionControl;
+use zenoh::query::Queryable;
+use zenoh::sample::SampleKind;
+
+/// Dispatch settings.
+#[derive(Clone, Debug)]
+pub struct DispatchOptions {
+    pub job_timeout: Duration,
+    pub max_attempts: u32,
+    /// How often progress is logged while a batch runs.
+    pub progress_every: Duration,
+}
+
+/// A finished job.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Completed {
+    pub job: Job,
+    pub outcome: Outcome,
+    /// Worker whose result was taken (empty when the job was abandoned).
+    pub worker_id: String,
+    pub timings: Timings,
+    /// Assignments the job needed.
+    pub attempts: u32,
+    /// From the last assignment to the arrival of the result.
+    pub round_trip: Duration,
+}
+
+/// Counters over the dispatcher's life.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DispatchStats {
+    pub assigned: u64,
+    pub completed: u64,
+    pub requeued_lost_worker: u64,
+    pub requeued_deadline: u64,
+    pub rejected: u64,
+    pub duplicates: u64,
+    pub malformed: u64,
+}
+
+enum Event {
+    WorkerUp(String),
+    WorkerDown(String),
+    Hello(WorkerHello),
+    Credit(Credit),
+    Result(Box<JobResult>, Instant),
+    Malformed,
+}
+
+#[derive(Default)]
+struct WorkerState {
+    alive: bool,
+    credits: u32,
+    assigned: HashSet<u64>,
+    host: String,
+}
+
+struct Slot {
+    job: Job,
+    digest: u64,
+    attempts: u32,
+    rejections: u32,
+    assigned: Option<(String, Instant)>,
+    /// Counts assignments, so a stale deadline entry is recognised.
+    serial: u64,
+    done: Option<Completed>,
+}
+
+/// Deadlines in assignment order (the timeout is fixed, so they are sorted):
+/// (deadline, job id, assignment serial).
+type Deadlines = VecDeque<(Instant, u64, u64)>;
+
+/// A run's connection to its workers. Declares the master token last, after everything
+/// workers talk to is in place.
+pub struct Dispatcher {
+    session: Session,
+    keys: RunKeys,
+    options: DispatchOptions,
+    events: mpsc::UnboundedReceiver<Event>,
+    configs: Arc<Mutex<HashMap<ConfigHash, Vec<u8>>>>,
+    workers: HashMap<String, WorkerState>,
+    stats: DispatchStats,
+    _subscribers: Vec<Subscriber<()>>,
+    _queryable: Queryable<()>,
+    _token: Option<LivelinessToken>,
+}
+
+fn zerr(what: &str) -> impl FnOnce(zenoh::Error) -> anyhow::Error + '_ {
+    move |e| anyhow::anyhow!("{what}: {e}")
+}
+
+impl Dispatcher {
+    pub async fn start(
+        session: Session,
+        keys: RunKeys,
+        options: DispatchOptions,
+    ) -> anyhow::Result<Self> {
+        let (tx, events) = mpsc::unbounded_channel();
+        let mut subscribers = Vec::new();
+
+        let k = keys.clone();
+        let t = tx.clone();
+        subscribers.push(
+            session
+                .liveliness()
+                .declare_subscriber(keys.all_worker_tokens())
+                .history(true)
+                .callback(move |sample| {
+                    let Some(worker) = k.leaf("worker", sample.key_expr().as_str()) else {
+                        let _ = t.send(Event::Malformed);
+                        return;
+                    };
+                    let _ = t.send(match sample.kind() {
+                        SampleKind::Put => Event::WorkerUp(worker.to_string()),
+                        SampleKind::Delete => Event::WorkerDown(worker.to_string()),
+                    });
+                })
+                .await
+                .map_err(zerr("cannot watch worker tokens"))?,
+        );
+
+        let k = keys.clone();
+        let t = tx.clone();
+        subscribers.push(
+            session
+                .declare_subscriber(keys.all_hellos())
+                .callback(move |sample| {
+                    let worker = k.leaf("hello", sample.key_expr().as_str());
+                    let event = match (worker, decode::<WorkerHello>(&sample.payload().to_bytes()))
+                    {
+                        (Some(w), Ok(hello)) if hello.worker_id == w => Event::Hello(hello),
+                        (_, Err(e)) => {
+                            warn!("dropping a malformed worker announcement: {e}");
+                            Event::Malformed
+                        }
+                        _ => {
+                            warn!("dropping a worker announcement whose id does not match its key");
+                            Event::Malformed
+                        }
+                    };
+                    let _ = t.send(event);
+                })
+                .await
+                .map_err(zerr("cannot subscribe to announcements"))?,
+        );
+
+        let k = keys.clone();
+        let t = tx.clone();
+        subscribers.push(
+            session
+                .declare_subscriber(keys.all_credits())
+                .callback(move |sample| {
+                    let worker = k.leaf("credit", sample.key_expr().as_str());
+                    let event = match (worker, decode::<Credit>(&sample.payload().to_bytes())) {
+                        (Some(w), Ok(credit)) if credit.worker_id == w => Event::Credit(credit),
+                        (_, Err(e)) => {
+                            warn!("dropping a malformed credit: {e}");
+                            Event::Malformed
+                        }
+                        _ => {
+                            warn!("dropping a credit whose worker id does not match its key");
+                            Event::Malformed
+                        }
+                    };
+                    let _ = t.send(event);
+                })
+                .await
+                .map_err(zerr("cannot subscribe to credits"))?,
+        );
+
+        let k = keys.clone();
+        let t = tx.clone();
+        subscribers.push(
+            session
+                .declare_subscriber(keys.all_results())
+                .callback(move |sample| {
+                    let arrived = Instant::now();
+                    let worker = k.leaf("result", sample.key_expr().as_str());
+                    let event = match (worker, decode::<JobResult>(&sample.payload().to_bytes())) {
+                        (Some(w), Ok(result))
+                            if result.worker_id == w && result.run_id == k.run() =>
+                        {
+                            Event::Result(Box::new(result), arrived)
+                        }
+                        (_, Err(e)) => {
+                            warn!("dropping a malformed result: {e}");
+                            Event::Malformed
+                        }
+                        _ => {
+                            warn!("dropping a result whose worker or run does not match its key");
+                            Event::Malformed
+                        }
+                    };
+                    let _ = t.send(event);
+                })
+                .await
+                .map_err(zerr("cannot subscribe to results"))?,
+        );
+
+        let configs: Arc<Mutex<HashMap<ConfigHash, Vec<u8>>>> = Arc::default();
+        let served = configs.clone();
+        let k = keys.clone();
+        let queryable = session
+            .declare_queryable(keys.all_configs())
+            .callback(move |query| {
+                let Some(hash) = k.config_hash_of(query.key_expr().as_str()) else {
+                    debug!(key = %query.key_expr(), "config query for an invalid key");
+                    return;
+                };
+                let bytes = served.lock().unwrap().get(&hash).cloned();
+                match bytes {
+                    Some(bytes) => {
+                        if let Err(e) = query.reply(query.key_expr().clone(), bytes).wait() {
+                            warn!("cannot answer a config query: {e}");
+                        }
+                    }
+                    None => debug!(config = %hash, "config query for an unknown hash"),
+                }
+            })
+            .await
+            .map_err(zerr("cannot declare the config queryable"))?;
+
+        let mut dispatcher = Self {
+            session,
+            keys,
+            options,
+            events,
+            configs,
+            workers: HashMap::new(),
+            stats: DispatchStats::default(),
+            _subscribers: subscribers,
+            _queryable: queryable,
+            _token: None,
+        };
+        dispatcher.claim_run().await?;
+        Ok(dispatcher)
+    }
+
+    /// Refuses to serve a run another master serves, then declares the master token.
+    async fn claim_run(&mut self) -> anyhow::Result<()> {
+        let replies = self
+            .session
+            .liveliness()
+            .get(self.keys.master_token())
+            .timeout(Duration::from_millis(300))
+            .await
+            .map_err(zerr("cannot look for other masters"))?;
+        while let Ok(reply) = replies.recv_async().await {
+            if reply.result().is_ok() {
+                anyhow::bail!(
+                    "run {} is already served by another master on this network",
+                    self.keys.run()
+                );
+            }
+        }
+        let token = self
+            .session
+            .liveliness()
+            .declare_token(self.keys.master_token())
+            .await
+            .map_err(zerr("cannot declare the master token"))?;
+        self._token = Some(token);
+        info!(run = %self.keys.run(), "master ready for workers");
+        Ok(())
+    }
+
+    /// Serves `config` to workers; returns its hash for jobs to name.
+    pub fn publish_config(&self, config: &EvaluationConfig) -> ConfigHash {
+        let hash = ConfigHash::of(config);
+        let reply = ConfigReply {
+            hash,
+            config: config.clone(),
+        };
+        self.configs.lock().unwrap().insert(hash, encode(&reply));
+        hash
+    }
+
+    pub fn stats(&self) -> &DispatchStats {
+        &self.stats
+    }
+
+    /// Workers alive now.
+    pub fn live_workers(&self) -> usize {
+        self.workers.values().filter(|w| w.alive).count()
+    }
+
+    /// Waits until at least `count` workers hold credit (or `timeout` passes).
+    pub async fn wait_for_workers(&mut self, count: usize, timeout: Duration) -> usize {
+        let deadline = tokio::time::Instant::now() + timeout;
+        loop {
+            let ready = self
+                .workers
+                .values()
+                .filter(|w| w.alive && w.credits > 0)
+                .count();
+            if ready >= count {
+                return ready;
+            }
+            match tokio::time::timeout_at(deadline, self.events.recv()).await {
+                Ok(Some(event)) => {
+                    let mut none = HashMap::new();
+                    self.handle(event, &mut none, &mut VecDeque::new(), &mut |_| {});
+                }
+                _ => return ready,
+            }
+        }
+    }
+
+    /// Evaluates `jobs` (unique job ids) and returns them completed, ordered by index.
+    /// `on_complete` sees each job as soon as its result is taken (to record it).
+    pub async fn evaluate(
+        &mut self,
+        jobs: Vec<Job>,
+        mut on_complete: impl FnMut(&Completed),
+    ) -> anyhow::Result<Vec<Completed>> {
+        let mut slots: HashMap<u64, Slot> = HashMap::with_capacity(jobs.len());
+        let mut pending: VecDeque<u64> = VecDeque::with_capacity(jobs.len());
+        for job in jobs {
+            let id = job.job_id;
+            pending.push_back(id);
+            let slot = Slot {
+                digest: genome_digest(&job.genome),
+                job,
+                attempts: 0,
+                rejections: 0,
+                assigned: None,
+                serial: 0,
+                done: None,
+            };
+            if slots.insert(id, slot).is_some() {
+                anyhow::bail!("job id {id} appears twice in one batch");
+            }
+        }
+        let total = slots.len();
+        let mut remaining = total;
+        let started = Instant::now();
+        let mut last_progress = Instant::now();
+        let mut waiting_logged = false;
+        let mut deadlines = Deadlines::new();
+        while remaining > 0 {
+            self.assign(&mut slots, &mut pending, &mut deadlines).await;
+            if !waiting_logged
+                && self.live_workers() == 0
+                && started.elapsed() > Duration::from_secs(2)
+            {
+                info!("waiting for workers to join run {}", self.keys.run());
+                waiting_logged = true;
+            }
+            let next_deadline = deadlines.front().map(|(at, _, _)| *at);
+            let wake = next_deadline
+                .unwrap_or_else(|| Instant::now() + Duration::from_secs(1))
+                .min(Instant::now() + self.options.progress_every);
+            let event = tokio::time::timeout_at(wake.into(), self.events.recv()).await;
+            match event {
+                Ok(Some(event)) => {
+                    remaining -= self.handle(event, &mut slots, &mut pending, &mut on_complete);
+                    // Drain what is already queued before assigning again.
+                    while let Ok(event) = self.events.try_recv() {
+                        remaining -= self.handle(event, &mut slots, &mut pending, &mut on_complete);
+                    }
+                }
+                Ok(None) => anyhow::bail!("the Zenoh session closed"),
+                Err(_) => {}
+            }
+            remaining -= self.expire(&mut slots, &mut pending, &mut deadlines, &mut on_complete);
+            if last_progress.elapsed() >= self.options.progress_every {
+                info!(
+                    done = total - remaining,
+                    total,
+                    workers = self.live_workers(),
+                    "evaluating"
+                );
+                last_progress = Instant::now();
+            }
+        }
+        let mut done: Vec<Completed> = slots.into_values().filter_map(|s| s.done).collect();
+        done.sort_by_key(|c| (c.job.index, c.job.job_id));
+        Ok(done)
+    }
+
+    /// Sends pending jobs to live workers holding credit, round-robin, one batch each.
+    async fn assign(
+        &mut self,
+        slots: &mut HashMap<u64, Slot>,
+        pending: &mut VecDeque<u64>,
+        deadlines: &mut Deadlines,
+    ) {
+        if pending.is_empty() {
+            return;
+        }
+        let mut eligible: Vec<String> = self
+            .workers
+            .iter()
+            .filter(|(_, w)| w.alive && w.credits > 0)
+            .map(|(id, _)| id.clone())
+            .collect();
+        if eligible.is_empty() {
+            return;
+        }
+        eligible.sort();
+        let mut batches: HashMap<String, Vec<Job>> = HashMap::new();
+        let now = Instant::now();
+        'outer: loop {
+            let mut any = false;
+            for id in &eligible {
+                let worker = self.workers.get_mut(id).expect("eligible worker");
+                if worker.credits == 0 {
+                    continue;
+                }
+                let Some(job_id) = pending.pop_front() else {
+                    break 'outer;
+                };
+                let slot = slots.get_mut(&job_id).expect("pending job has a slot");
+                worker.credits -= 1;
+                worker.assigned.insert(job_id);
+                slot.attempts += 1;
+                slot.serial += 1;
+                slot.assigned = Some((id.clone(), now));
+                deadlines.push_back((now + self.options.job_timeout, job_id, slot.serial));
+                batches
+                    .entry(id.clone())
+                    .or_default()
+                    .push(slot.job.clone());
+                any = true;
+            }
+            if !any {
+                break;
+            }
+        }
+        for (worker, jobs) in batches {
+            self.stats.assigned += jobs.len() as u64;
+            let bytes = encode(&JobBatch { jobs });
+            let put = self
+                .session
+                .put(self.keys.jobs(&worker), bytes)
+                .congestion_control(CongestionControl::Block)
+                .await;
+            if let Err(e) = put {
+                // The deadline will put these jobs back in the queue.
+                warn!(worker = %worker, "cannot send jobs: {e}");
+            }
+        }
+    }
+
+    /// Applies one event; returns how many jobs it completed (0 or 1).
+    fn handle(
+        &mut self,
+        event: Event,
+        slots: &mut HashMap<u64, Slot>,
+        pending: &mut VecDeque<u64>,
+        on_complete: &mut impl FnMut(&Completed),
+    ) -> usize {
+        match event {
+            Event::WorkerUp(id) => {
+                let worker = self.workers.entry(id.clone()).or_default();
+                if !worker.alive {
+                    worker.alive = true;
+                    debug!(worker = %id, "worker token seen");
+                }
+                0
+            }
+            Event::WorkerDown(id) => {
+                if let Some(worker) = self.workers.remove(&id) {
+                    let mut lost: Vec<u64> = worker
+                        .assigned
+                        .into_iter()
+                        .filter(|j| slots.get(j).is_some_and(|s| s.done.is_none()))
+                        .collect();
+                    lost.sort_unstable();
+                    info!(worker = %id, host = %worker.host, requeued = lost.len(), "worker left");
+                    let mut completed = 0;
+                    for job_id in lost.into_iter().rev() {
+                        self.stats.requeued_lost_worker += 1;
+                        completed +=
+                            self.requeue(job_id, slots, pending, on_complete, "worker lost");
+                    }
+                    completed
+                } else {
+                    0
+                }
+            }
+            Event::Hello(hello) => {
+                info!(worker = %hello.worker_id, host = %hello.host, slots = hello.slots, version = %hello.software, "worker joined");
+                self.workers.entry(hello.worker_id).or_default().host = hello.host;
+                0
+            }
+            Event::Credit(credit) => {
+                let worker = self.workers.entry(credit.worker_id).or_default();
+                worker.credits = worker.credits.saturating_add(credit.grant.min(1 << 16));
+                0
+            }
+            Event::Malformed => {
+                self.stats.malformed += 1;
+                0
+            }
+            Event::Result(result, arrived) => {
+                self.take_result(*result, arrived, slots, pending, on_complete)
+            }
+        }
+    }
+
+    fn take_result(
+        &mut self,
+        result: JobResult,
+        arrived: Instant,
+        slots: &mut HashMap<u64, Slot>,
+        pending: &mut VecDeque<u64>,
+        on_complete: &mut impl FnMut(&Completed),
+    ) -> usize {
+        if let Some(worker) = self.workers.get_mut(&result.worker_id) {
+            worker.credits = worker.credits.saturating_add(result.credit.min(1 << 16));
+            worker.assigned.remove(&result.job_id);
+        } else if result.credit > 0 {
+            // A result can overtake the token; keep its credit for when the token shows.
+            let worker = self.workers.entry(result.worker_id.clone()).or_default();
+            worker.credits = worker.credits.saturating_add(result.credit.min(1 << 16));
+        }
+        let Some(slot) = slots.get_mut(&result.job_id) else {
+            self.stats.duplicates += 1;
+            debug!(job = result.job_id, worker = %result.worker_id, "dropping a result for a job not in this batch");
+            return 0;
+        };
+        if slot.done.is_some() {
+            self.stats.duplicates += 1;
+            debug!(job = result.job_id, "dropping a duplicate result");
+            return 0;
+        }
+        if result.genome_digest != slot.digest {
+            self.stats.malformed += 1;
+            warn!(job = result.job_id, worker = %result.worker_id, "dropping a result for another genome");
+            return 0;
+        }
+        let outcome = match result.status {
+            ResultStatus::Rejected { reason } => {
+                self.stats.rejected += 1;
+                debug!(job = result.job_id, worker = %result.worker_id, "job rejected: {reason}");
+                slot.rejections += 1;
+                if slot
+                    .assigned
+                    .as_ref()
+                    .is_some_and(|(w, _)| *w == result.worker_id)
+                {
+                    slot.assigned = None;
+                    slot.attempts = slot.attempts.saturating_sub(1);
+                    if slot.rejections > 100 {
+                        return self.finish(
+                            result.job_id,
+                            Outcome::error(format!(
+                                "rejected by workers 100 times, last: {reason}"
+                            )),
+                            String::new(),
+                            Timings::default(),
+                            slots,
+                            on_complete,
+                        );
+                    }
+                    pending.push_front(result.job_id);
+                }
+                return 0;
+            }
+            ResultStatus::Evaluated(outcome) => sanitize(outcome),
+        };
+        let round_trip = slot
+            .assigned
+            .as_ref()
+            .filter(|(w, _)| *w == result.worker_id)
+            .map(|(_, at)| arrived.saturating_duration_since(*at))
+            .unwrap_or_default();
+        if slot.assigned.is_none() {
+            // It was back in the queue (deadline passed, worker presumed lost).
+            pending.retain(|&j| j != result.job_id);
+        }
+        slot.assigned = None;
+        let done = self.finish(
+            result.job_id,
+            outcome,
+            result.worker_id,
+            result.timings,
+            slots,
+            on_complete,
+        );
+        if let Some(slot) = slots.get_mut(&result.job_id)
+            && let Some(done) = slot.done.as_mut()
+        {
+            done.round_trip = round_trip;
+        }
+        done
+    }
+
+    fn finish(
+        &mut self,
+        job_id: u64,
+        outcome: Outcome,
+        worker_id: String,
+        timings: Timings,
+        slots: &mut HashMap<u64, Slot>,
+        on_complete: &mut impl FnMut(&Completed),
+    ) -> usize {
+        let slot = slots.get_mut(&job_id).expect("finished job has a slot");
+        let completed = Completed {
+            job: slot.job.clone(),
+            outcome,
+            worker_id,
+            timings,
+            attempts: slot.attempts,
+            round_trip: Duration::ZERO,
+        };
+        on_complete(&completed);
+        slot.done = Some(completed);
+        self.stats.completed += 1;
+        1
+    }
+
+    /// Puts a job back in front of the queue, or records it as an error after too many
+    /// attempts. Returns 1 when that completed the job.
+    fn requeue(
+        &mut self,
+        job_id: u64,
+        slots: &mut HashMap<u64, Slot>,
+        pending: &mut VecDeque<u64>,
+        on_complete: &mut impl FnMut(&Completed),
+        why: &str,
+    ) -> usize {
+        let slot = slots.get_mut(&job_id).expect("requeued job has a slot");
+        slot.assigned = None;
+        if slot.attempts >= self.options.max_attempts {
+            let message = format!("abandoned after {} attempts (last: {why})", slot.attempts);
+            warn!(job = job_id, "{message}");
+            return self.finish(
+                job_id,
+                Outcome::error(message),
+                String::new(),
+                Timings::default(),
+                slots,
+                on_complete,
+            );
+        }
+        pending.push_front(job_id);
+        0
+    }
+
+    /// Requeues jobs past their deadline; returns how many were abandoned.
+    fn expire(
+        &mut self,
+        slots: &mut HashMap<u64, Slot>,
+        pending: &mut VecDeque<u64>,
+        deadlines: &mut Deadlines,
+        on_complete: &mut impl FnMut(&Completed),
+    ) -> usize {
+        let now = Instant::now();
+        let mut completed = 0;
+        while let Some(&(at, job_id, serial)) = deadlines.front() {
+            if at > now {
+                break;
+            }
+            deadlines.pop_front();
+            let Some(slot) = slots.get(&job_id) else {
+                continue;
+            };
+            if slot.done.is_some() || slot.serial != serial {
+                continue;
+            }
+            let Some((worker, _)) = slot.assigned.clone() else {
+                continue;
+            };
+            warn!(job = job_id, worker = %worker, timeout = ?self.options.job_timeout, "job past its deadline, giving it to another worker");
+            if let Some(w) = self.workers.get_mut(&worker) {
+                w.assigned.remove(&job_id);
+            }
+            self.stats.requeued_deadline += 1;
+            completed += self.requeue(job_id, slots, pending, on_complete, "deadline passed");
+        }
+        completed
+    }
+}
+
+/// A feasible outcome with a non-finite objective cannot be ranked: record it as an error.
+fn sanitize(outcome: Outcome) -> Outcome {
+    match &outcome {
+        Outcome::Feasible { objectives, .. } if objectives.iter().any(|v| !v.is_finite()) => {
+            Outcome::error(format!("non-finite objective values {objectives:?}"))
+        }
+        _ => outcome,
+    }
+}

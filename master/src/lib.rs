@@ -1,0 +1,12 @@
+//! quietwheel-master: the genetic-algorithm master. It owns the optimisation state and the
+//! run directory, publishes candidate designs as jobs over Zenoh, collects the workers'
+//! results and never computes physics itself (embedded workers run the worker crate's code).
+
+pub mod bench;
+pub mod config;
+pub mod dispatch;
+pub mod ga;
+pub mod optimise;
+pub mod rng;
+pub mod runner;
+pub mod store;

@@ -1,0 +1,207 @@
+//! quietwheel-master: runs genetic-algorithm optimisations of railway wheel designs,
+//! evaluating candidates on workers over Zenoh (or on in-process workers by default).
+
+use clap::{Parser, Subcommand};
+use quietwheel_master::bench;
+use quietwheel_master::config::{ConfigError, RunConfig};
+use quietwheel_master::optimise::{Optimisation, Summary};
+use quietwheel_master::runner::{RunNetwork, default_local_workers, dispatch_options, new_run_id};
+use quietwheel_worker::NetworkArgs;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Duration;
+
+#[derive(Parser, Debug)]
+#[command(version, about = "Genetic-algorithm master of quietwheel", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run an optimisation (the embedded default config when no file is given).
+    Optimise {
+        /// Run config (TOML); see `quietwheel-master default-config`.
+        config: Option<PathBuf>,
+        /// Run directory (default: runs/<run id>).
+        #[arg(long)]
+        run_dir: Option<PathBuf>,
+        /// Run id on the network (default: study name, UTC time and a random suffix).
+        #[arg(long)]
+        run_id: Option<String>,
+        /// Seed of the random numbers (overrides run.seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// In-process workers (default: one per core); 0 waits for external workers.
+        #[arg(long)]
+        local_workers: Option<usize>,
+        #[command(flatten)]
+        network: NetworkArgs,
+    },
+    /// Continue a run from its directory; ends exactly where an uninterrupted run would.
+    Resume {
+        run_dir: PathBuf,
+        /// In-process workers (default: one per core); 0 waits for external workers.
+        #[arg(long)]
+        local_workers: Option<usize>,
+        #[command(flatten)]
+        network: NetworkArgs,
+    },
+    /// Check a run config and print it with all defaults filled in.
+    Check { config: PathBuf },
+    /// Print the embedded default run config.
+    DefaultConfig,
+    /// Benchmark the dispatch of trivial jobs through the workers on the network.
+    BenchDispatch(bench::BenchArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| "info,zenoh=warn".into()),
+        )
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        .init();
+    match run(cli.command) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if e.downcast_ref::<ConfigError>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}
+
+fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    Ok(tokio::runtime::Runtime::new()?)
+}
+
+fn run(command: Command) -> anyhow::Result<ExitCode> {
+    match command {
+        Command::DefaultConfig => {
+            print!("{}", quietwheel_master::config::DEFAULT_CONFIG);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Check { config } => {
+            let config = RunConfig::load(&config)?;
+            print!("{}", config.to_toml());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Optimise {
+            config,
+            run_dir,
+            run_id,
+            seed,
+            local_workers,
+            network,
+        } => {
+            let mut config = match &config {
+                Some(path) => RunConfig::load(path)?,
+                None => RunConfig::embedded_default(),
+            };
+            if let Some(seed) = seed {
+                config.run.seed = seed;
+            }
+            network.zenoh_config().map_err(|e| ConfigError::Field {
+                field: "network options".into(),
+                message: format!("{e:#}"),
+            })?;
+            let run_id = run_id.unwrap_or_else(|| new_run_id(&config.run.name));
+            if !quietwheel_protocol::messages::is_valid_id(&run_id) {
+                return Err(ConfigError::Field {
+                    field: "--run-id".into(),
+                    message: format!("{run_id:?} must be 1 to 64 letters, digits, '-', '_' or '.'"),
+                }
+                .into());
+            }
+            let dir = run_dir.unwrap_or_else(|| Path::new("runs").join(&run_id));
+            let optimisation = Optimisation::create(config, &dir, &run_id)?;
+            eprintln!("run {run_id} in {}", dir.display());
+            drive(optimisation, &dir, &network, local_workers)
+        }
+        Command::Resume {
+            run_dir,
+            local_workers,
+            network,
+        } => {
+            let optimisation = Optimisation::resume(&run_dir)?;
+            drive(optimisation, &run_dir, &network, local_workers)
+        }
+        Command::BenchDispatch(args) => {
+            let rt = runtime()?;
+            rt.block_on(bench::run(args))?;
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn drive(
+    mut optimisation: Optimisation,
+    dir: &Path,
+    network: &NetworkArgs,
+    local_workers: Option<usize>,
+) -> anyhow::Result<ExitCode> {
+    if optimisation.is_finished() {
+        report(&optimisation.summary(), dir);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let local = local_workers.unwrap_or_else(default_local_workers);
+    let rt = runtime()?;
+    rt.block_on(async move {
+        let mut net = RunNetwork::start(
+            network,
+            optimisation.run_id(),
+            dispatch_options(optimisation.config()),
+            local,
+        )
+        .await?;
+        let outcome = tokio::select! {
+            result = optimisation.run(&mut net.dispatcher) => Some(result),
+            _ = tokio::signal::ctrl_c() => None,
+        };
+        let stats = net.dispatcher.stats().clone();
+        tokio::time::timeout(Duration::from_secs(10), net.shutdown())
+            .await
+            .ok();
+        match outcome {
+            Some(Ok(summary)) => {
+                tracing::debug!(?stats, "dispatch statistics");
+                report(&summary, dir);
+                Ok(ExitCode::SUCCESS)
+            }
+            Some(Err(e)) => Err(e),
+            None => {
+                eprintln!(
+                    "interrupted; every finished evaluation is kept. Continue with:\n  quietwheel-master resume {}",
+                    dir.display()
+                );
+                Ok(ExitCode::from(130))
+            }
+        }
+    })
+}
+
+fn report(summary: &Summary, dir: &Path) {
+    println!(
+        "run {} finished after {} generations ({:?}), {} designs evaluated",
+        summary.run_id, summary.generations, summary.stopped, summary.evaluations
+    );
+    match &summary.best {
+        Some(best) => {
+            println!(
+                "best objective {} (generation {})",
+                best.objective, best.generation
+            );
+            println!("best genome {:?}", best.genome);
+        }
+        None => println!("no feasible design was found"),
+    }
+    println!("results in {}", dir.display());
+}

@@ -1,0 +1,400 @@
+//! One optimisation run: the generational loop that joins the GA engine ([`crate::ga`]),
+//! the dispatcher ([`crate::dispatch`]) and the run store ([`crate::store`]).
+//!
+//! Per generation: designs already evaluated in this run (elites, repeats, results
+//! recorded before a restart) are taken from the run's evaluation cache, the others become
+//! jobs; the generation is scored in job-index order; the best design, the history and the
+//! stall test are updated; the next population is bred from the generation's own random
+//! stream; a checkpoint is written. A resumed run therefore repeats exactly what an
+//! uninterrupted run does.
+
+use crate::config::{ConfigError, RunConfig, read_initial_population};
+use crate::dispatch::{Completed, Dispatcher};
+use crate::ga::{self, GaSettings, Score};
+use crate::rng::generation_rng;
+use crate::store::{
+    BestDesign, Checkpoint, EvaluationRecord, GenerationRecord, RunMeta, RunStore, StopReason,
+    unix_now,
+};
+use anyhow::{Result, bail};
+use quietwheel_core::{GenomeSchema, Outcome};
+use quietwheel_protocol::{ConfigHash, Job};
+use std::collections::{HashMap, HashSet};
+use std::path::Path;
+use std::time::Instant;
+use tracing::{info, warn};
+
+const CHECKPOINT_FORMAT: u32 = 1;
+
+/// A run being optimised.
+pub struct Optimisation {
+    config: RunConfig,
+    schema: GenomeSchema,
+    settings: GaSettings,
+    objective: usize,
+    objective_names: Vec<String>,
+    hash: ConfigHash,
+    store: RunStore,
+    /// Every design evaluated in this run, by design key: its outcome and the generation
+    /// that first asked for it.
+    cache: HashMap<Vec<u64>, (Outcome, u32)>,
+    checkpoint: Checkpoint,
+}
+
+/// What a finished run reports.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    pub run_id: String,
+    pub generations: u32,
+    pub evaluations: usize,
+    pub best: Option<BestDesign>,
+    pub stopped: Option<StopReason>,
+}
+
+impl Optimisation {
+    /// Creates the run directory and the first population.
+    pub fn create(config: RunConfig, dir: &Path, run_id: &str) -> Result<Self> {
+        let evaluation = config.evaluation();
+        let schema = evaluation.genes.clone();
+        let hash = ConfigHash::of(&evaluation);
+        let given = match &config.ga.initial_population {
+            Some(path) => read_initial_population(path, &schema)?,
+            None => Vec::new(),
+        };
+        if given.len() > config.ga.population {
+            return Err(ConfigError::Field {
+                field: "ga.initial_population".into(),
+                message: format!(
+                    "{} genomes for a population of {}",
+                    given.len(),
+                    config.ga.population
+                ),
+            }
+            .into());
+        }
+        let meta = RunMeta {
+            run_id: run_id.to_string(),
+            config_hash: hash.to_hex(),
+            objective: config.run.objective.clone(),
+            objective_names: evaluation.objective_names(),
+            gene_names: schema.genes.iter().map(|g| g.name.clone()).collect(),
+            created_unix_s: unix_now(),
+            software: env!("CARGO_PKG_VERSION").into(),
+        };
+        let store = RunStore::create(dir, &config, meta)?;
+        let mut rng = generation_rng(config.run.seed, 0);
+        let population = ga::initial_population(&schema, config.ga.population, &given, &mut rng);
+        let checkpoint = Checkpoint {
+            format: CHECKPOINT_FORMAT,
+            run_id: run_id.to_string(),
+            config_hash: hash.to_hex(),
+            seed: config.run.seed,
+            generation: 0,
+            population,
+            history: Vec::new(),
+            best: None,
+            stopped: None,
+        };
+        store.save_checkpoint(&checkpoint)?;
+        Ok(Self::assemble(config, store, checkpoint, HashMap::new()))
+    }
+
+    /// Opens a run directory to continue it.
+    pub fn resume(dir: &Path) -> Result<Self> {
+        let (mut store, config) = RunStore::open(dir)?;
+        let evaluation = config.evaluation();
+        if ConfigHash::of(&evaluation).to_hex() != store.meta().config_hash {
+            bail!("run.toml no longer matches the run's config hash; it must not be edited");
+        }
+        let checkpoint = store.load_checkpoint()?;
+        if checkpoint.format != CHECKPOINT_FORMAT {
+            bail!(
+                "checkpoint format {} is not supported (expected {CHECKPOINT_FORMAT})",
+                checkpoint.format
+            );
+        }
+        let schema = evaluation.genes.clone();
+        let mut cache = HashMap::new();
+        for record in store.load_evaluations()? {
+            let genome: Vec<f64> = record.genome.iter().map(|g| g.unwrap_or(0.0)).collect();
+            let mut key = schema.design_key(&genome);
+            // Inactive genes were written blank: restore their marker.
+            for (k, g) in key.iter_mut().zip(&record.genome) {
+                if g.is_none() {
+                    *k = u64::MAX;
+                }
+            }
+            cache.insert(key, (record.outcome, record.generation));
+        }
+        info!(
+            run = %checkpoint.run_id,
+            generation = checkpoint.generation,
+            known = cache.len(),
+            "resuming"
+        );
+        Ok(Self::assemble(config, store, checkpoint, cache))
+    }
+
+    fn assemble(
+        config: RunConfig,
+        store: RunStore,
+        checkpoint: Checkpoint,
+        cache: HashMap<Vec<u64>, (Outcome, u32)>,
+    ) -> Self {
+        let evaluation = config.evaluation();
+        Self {
+            schema: evaluation.genes.clone(),
+            settings: config.ga_settings(),
+            objective: config.objective_index(),
+            objective_names: evaluation.objective_names(),
+            hash: ConfigHash::of(&evaluation),
+            config,
+            store,
+            cache,
+            checkpoint,
+        }
+    }
+
+    pub fn run_id(&self) -> &str {
+        &self.checkpoint.run_id
+    }
+
+    pub fn config(&self) -> &RunConfig {
+        &self.config
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.checkpoint.stopped.is_some()
+    }
+
+    pub fn summary(&self) -> Summary {
+        Summary {
+            run_id: self.checkpoint.run_id.clone(),
+            generations: self.checkpoint.history.len() as u32,
+            evaluations: self.cache.len(),
+            best: self.checkpoint.best.clone(),
+            stopped: self.checkpoint.stopped.clone(),
+        }
+    }
+
+    /// Runs generations until a stop criterion holds.
+    pub async fn run(&mut self, dispatcher: &mut Dispatcher) -> Result<Summary> {
+        let hash = dispatcher.publish_config(&self.config.evaluation());
+        if hash != self.hash {
+            bail!("the dispatcher named the config differently");
+        }
+        while self.checkpoint.stopped.is_none() {
+            self.step(dispatcher).await?;
+        }
+        Ok(self.summary())
+    }
+
+    async fn step(&mut self, dispatcher: &mut Dispatcher) -> Result<()> {
+        let started = Instant::now();
+        let generation = self.checkpoint.generation;
+        let population = self.checkpoint.population.clone();
+        let keys: Vec<Vec<u64>> = population
+            .iter()
+            .map(|g| self.schema.design_key(g))
+            .collect();
+
+        let mut jobs = Vec::new();
+        let mut queued = HashSet::new();
+        for (index, (genome, key)) in population.iter().zip(&keys).enumerate() {
+            if self.cache.contains_key(key) || !queued.insert(key.clone()) {
+                continue;
+            }
+            jobs.push(Job {
+                run_id: self.checkpoint.run_id.clone(),
+                job_id: (u64::from(generation) << 32) | index as u64,
+                generation,
+                index: index as u32,
+                config_hash: self.hash,
+                genome: genome.clone(),
+            });
+        }
+
+        let (store, cache, schema, names) = (
+            &mut self.store,
+            &mut self.cache,
+            &self.schema,
+            &self.objective_names,
+        );
+        let mut store_error = None;
+        dispatcher
+            .evaluate(jobs, |done: &Completed| {
+                let outcome = check_objective_count(done.outcome.clone(), names.len());
+                let record = EvaluationRecord {
+                    generation: done.job.generation,
+                    index: done.job.index,
+                    job_id: done.job.job_id,
+                    genome: schema.canonical(&done.job.genome),
+                    outcome: outcome.clone(),
+                    worker: done.worker_id.clone(),
+                    evaluation_ms: done.timings.evaluation_us as f64 / 1000.0,
+                    queued_ms: done.timings.queued_us as f64 / 1000.0,
+                    attempts: done.attempts,
+                    completed_unix_s: unix_now(),
+                };
+                if let Err(e) = store.append_evaluation(&record)
+                    && store_error.is_none()
+                {
+                    store_error = Some(e);
+                }
+                cache.insert(
+                    schema.design_key(&done.job.genome),
+                    (outcome, done.job.generation),
+                );
+            })
+            .await?;
+        if let Some(e) = store_error {
+            return Err(e.context("recording an evaluation failed"));
+        }
+
+        // Score in index order. Designs first asked for by this generation count as
+        // evaluated by it, also when a resumed run found them recorded already.
+        let known: Vec<&(Outcome, u32)> = keys
+            .iter()
+            .map(|k| self.cache.get(k).expect("every design was evaluated"))
+            .collect();
+        let evaluated = keys
+            .iter()
+            .zip(&known)
+            .filter(|(_, (_, first))| *first == generation)
+            .map(|(k, _)| k)
+            .collect::<HashSet<_>>()
+            .len();
+        let outcomes: Vec<&Outcome> = known.iter().map(|(o, _)| o).collect();
+        let scores: Vec<Score> = outcomes
+            .iter()
+            .map(|o| match o {
+                Outcome::Feasible { objectives, .. } => Some(objectives[self.objective]),
+                _ => None,
+            })
+            .collect();
+        let ranked = ga::ranked_feasible(&scores);
+        let feasible = ranked.len();
+        let errors = outcomes
+            .iter()
+            .filter(|o| matches!(o, Outcome::Error { .. }))
+            .count();
+        let generation_best = ranked.first().map(|&i| scores[i].unwrap());
+        let mean_objective = (feasible > 0)
+            .then(|| ranked.iter().map(|&i| scores[i].unwrap()).sum::<f64>() / feasible as f64);
+        if let Some(&i) = ranked.first() {
+            let value = scores[i].unwrap();
+            let improves = self
+                .checkpoint
+                .best
+                .as_ref()
+                .is_none_or(|b| value < b.objective);
+            if improves
+                && let Outcome::Feasible {
+                    objectives,
+                    diagnostics,
+                } = outcomes[i]
+            {
+                self.checkpoint.best = Some(BestDesign {
+                    generation,
+                    genome: population[i].clone(),
+                    objective: value,
+                    objectives: self
+                        .objective_names
+                        .iter()
+                        .cloned()
+                        .zip(objectives.iter().copied())
+                        .collect(),
+                    diagnostics: diagnostics.clone(),
+                });
+            }
+        }
+        let best_objective = self.checkpoint.best.as_ref().map(|b| b.objective);
+        let mut best_series: Vec<Option<f64>> = self
+            .checkpoint
+            .history
+            .iter()
+            .map(|h| h.best_objective)
+            .collect();
+        best_series.push(best_objective);
+        let window = self.settings.stall_generations as usize;
+        let stall_change = (best_series.len() > window)
+            .then(|| {
+                let now = best_series[best_series.len() - 1]?;
+                let then = best_series[best_series.len() - 1 - window]?;
+                Some((then - now).abs() / now.abs().max(1.0))
+            })
+            .flatten();
+
+        let stopped = if generation >= self.settings.max_generations {
+            Some(StopReason::MaxGenerations)
+        } else if ga::stalled(
+            &best_series,
+            self.settings.stall_generations,
+            self.settings.function_tolerance,
+        ) {
+            Some(StopReason::Stall)
+        } else {
+            None
+        };
+
+        let mut restarted = false;
+        if stopped.is_none() {
+            let mut rng = generation_rng(self.checkpoint.seed, generation + 1);
+            let breeding = ga::next_generation(
+                &self.schema,
+                &self.settings,
+                &population,
+                &scores,
+                generation + 1,
+                &mut rng,
+            );
+            if breeding.restarted {
+                warn!(
+                    generation,
+                    "no feasible design in this generation: the next population is drawn uniformly again"
+                );
+            }
+            restarted = breeding.restarted;
+            self.checkpoint.population = breeding.population;
+            self.checkpoint.generation = generation + 1;
+        }
+        self.checkpoint.history.push(GenerationRecord {
+            generation,
+            best_objective,
+            generation_best,
+            mean_objective,
+            feasible,
+            infeasible: population.len() - feasible - errors,
+            errors,
+            evaluated,
+            reused: population.len() - evaluated,
+            restarted,
+            stall_change,
+            wall_s: started.elapsed().as_secs_f64(),
+        });
+        self.checkpoint.stopped = stopped;
+        self.store.save_checkpoint(&self.checkpoint)?;
+        info!(
+            generation,
+            best = ?best_objective,
+            feasible,
+            evaluated,
+            seconds = format!("{:.3}", started.elapsed().as_secs_f64()),
+            "generation done"
+        );
+        Ok(())
+    }
+}
+
+/// A feasible outcome must carry one value per objective name.
+fn check_objective_count(outcome: Outcome, expected: usize) -> Outcome {
+    match &outcome {
+        Outcome::Feasible { objectives, .. } if objectives.len() != expected => {
+            Outcome::error(format!(
+                "{} objective values where the problem defines {expected}",
+                objectives.len()
+            ))
+        }
+        _ => outcome,
+    }
+}

@@ -1,0 +1,608 @@
+//! The run directory: everything a run produced, in files a user opens with ordinary tools.
+//!
+//! | file | what |
+//! |---|---|
+//! | `run.toml` | the run config, as used |
+//! | `run.json` | run id, config hash, objective and gene names, program version |
+//! | `evaluations.csv` | every evaluation once: generation, index, job id, status, all objective values, constraint margin, genes (blank when inactive), worker, times, reason, diagnostics (JSON) |
+//! | `generations.csv` | convergence history, one row per generation |
+//! | `best.json` | best feasible design so far and why the run stopped |
+//! | `checkpoint.json` | the state a resumed run continues from |
+//!
+//! CSV plus JSON rather than an embedded database: the users are acoustics engineers who
+//! read results in MATLAB, Python or a spreadsheet, the evaluation log is append-only (one
+//! line per result, written with a single `write`), and nothing needs a C library. Each
+//! result is written the moment it arrives, so a crash of the master loses no computed
+//! result; the log is synced to disk with every checkpoint. A line cut short by a power
+//! failure is detected and removed when the run is resumed. Checkpoints and the other JSON
+//! files are replaced atomically (write, sync, rename).
+
+use crate::config::RunConfig;
+use anyhow::{Context, Result, bail};
+use quietwheel_core::Outcome;
+use serde::{Deserialize, Serialize};
+use std::fs::{File, OpenOptions};
+use std::io::{Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+pub const RUN_CONFIG: &str = "run.toml";
+pub const RUN_META: &str = "run.json";
+pub const EVALUATIONS: &str = "evaluations.csv";
+pub const GENERATIONS: &str = "generations.csv";
+pub const BEST: &str = "best.json";
+pub const CHECKPOINT: &str = "checkpoint.json";
+
+/// Identity of a run (`run.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunMeta {
+    pub run_id: String,
+    pub config_hash: String,
+    pub objective: String,
+    pub objective_names: Vec<String>,
+    pub gene_names: Vec<String>,
+    pub created_unix_s: f64,
+    pub software: String,
+}
+
+/// One evaluation as recorded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvaluationRecord {
+    pub generation: u32,
+    pub index: u32,
+    pub job_id: u64,
+    /// Genes, `None` where inactive.
+    pub genome: Vec<Option<f64>>,
+    pub outcome: Outcome,
+    pub worker: String,
+    pub evaluation_ms: f64,
+    pub queued_ms: f64,
+    pub attempts: u32,
+    pub completed_unix_s: f64,
+}
+
+/// One row of the convergence history.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GenerationRecord {
+    pub generation: u32,
+    /// Best feasible objective found so far.
+    pub best_objective: Option<f64>,
+    /// Best feasible objective in this generation.
+    pub generation_best: Option<f64>,
+    /// Mean objective of this generation's feasible individuals.
+    pub mean_objective: Option<f64>,
+    pub feasible: usize,
+    pub infeasible: usize,
+    pub errors: usize,
+    /// Designs evaluated for this generation (the rest were known already).
+    pub evaluated: usize,
+    pub reused: usize,
+    /// No feasible individual: the next population was drawn anew.
+    pub restarted: bool,
+    /// Relative change of the best objective over the stall window, when defined.
+    pub stall_change: Option<f64>,
+    /// Wall time of the generation in seconds (the only non-reproducible column).
+    pub wall_s: f64,
+}
+
+/// The best feasible design found.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BestDesign {
+    pub generation: u32,
+    pub genome: Vec<f64>,
+    pub objective: f64,
+    pub objectives: Vec<(String, f64)>,
+    pub diagnostics: Vec<(String, f64)>,
+}
+
+/// Why a run stopped.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The best objective changed less than the tolerance over the stall window.
+    Stall,
+    /// The generation limit was reached.
+    MaxGenerations,
+}
+
+/// The state a run continues from: the population of `generation`, not yet scored.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    pub format: u32,
+    pub run_id: String,
+    pub config_hash: String,
+    /// Random state: generation g draws from stream g of this seed.
+    pub seed: u64,
+    pub generation: u32,
+    pub population: Vec<Vec<f64>>,
+    pub history: Vec<GenerationRecord>,
+    pub best: Option<BestDesign>,
+    pub stopped: Option<StopReason>,
+}
+
+/// `best.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BestReport {
+    pub run_id: String,
+    pub objective: String,
+    pub best: Option<BestDesign>,
+    pub generations: u32,
+    pub stopped: Option<StopReason>,
+}
+
+/// Writes `bytes` to `dir/name` atomically.
+pub fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> Result<()> {
+    let target = dir.join(name);
+    let temporary = dir.join(format!(".{name}.tmp"));
+    let mut file = File::create(&temporary)
+        .with_context(|| format!("cannot write {}", temporary.display()))?;
+    file.write_all(bytes)?;
+    file.sync_all()?;
+    drop(file);
+    std::fs::rename(&temporary, &target)
+        .with_context(|| format!("cannot replace {}", target.display()))?;
+    if let Ok(d) = File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
+fn json<T: Serialize>(value: &T) -> Vec<u8> {
+    let mut bytes = serde_json::to_vec_pretty(value).expect("serialisable");
+    bytes.push(b'\n');
+    bytes
+}
+
+fn opt(value: Option<f64>) -> String {
+    value.map(|v| v.to_string()).unwrap_or_default()
+}
+
+/// An open run directory.
+pub struct RunStore {
+    dir: PathBuf,
+    meta: RunMeta,
+    evaluations: File,
+}
+
+impl RunStore {
+    /// Creates a new run directory (it must not exist or be empty).
+    pub fn create(dir: &Path, config: &RunConfig, meta: RunMeta) -> Result<Self> {
+        if dir.exists()
+            && std::fs::read_dir(dir)
+                .map(|mut d| d.next().is_some())
+                .unwrap_or(true)
+        {
+            bail!(
+                "run directory {} exists and is not empty (resume it, or choose another --run-dir)",
+                dir.display()
+            );
+        }
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create the run directory {}", dir.display()))?;
+        write_atomic(dir, RUN_CONFIG, config.to_toml().as_bytes())?;
+        write_atomic(dir, RUN_META, &json(&meta))?;
+        let mut evaluations = OpenOptions::new()
+            .create_new(true)
+            .append(true)
+            .open(dir.join(EVALUATIONS))?;
+        evaluations.write_all(Self::header(&meta).as_bytes())?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            meta,
+            evaluations,
+        })
+    }
+
+    /// Opens an existing run directory.
+    pub fn open(dir: &Path) -> Result<(Self, RunConfig)> {
+        let config_path = dir.join(RUN_CONFIG);
+        if !config_path.exists() {
+            bail!("{} is not a run directory (no {RUN_CONFIG})", dir.display());
+        }
+        let config = RunConfig::load(&config_path)?;
+        let meta: RunMeta = serde_json::from_slice(
+            &std::fs::read(dir.join(RUN_META)).context("cannot read run.json")?,
+        )
+        .context("run.json is damaged")?;
+        let evaluations = OpenOptions::new()
+            .read(true)
+            .append(true)
+            .open(dir.join(EVALUATIONS))
+            .context("cannot open evaluations.csv")?;
+        Ok((
+            Self {
+                dir: dir.to_path_buf(),
+                meta,
+                evaluations,
+            },
+            config,
+        ))
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn meta(&self) -> &RunMeta {
+        &self.meta
+    }
+
+    fn header(meta: &RunMeta) -> String {
+        let mut columns: Vec<String> = ["generation", "index", "job_id", "status"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        columns.extend(meta.objective_names.iter().cloned());
+        columns.push("margin".into());
+        columns.extend(meta.gene_names.iter().cloned());
+        for c in [
+            "worker",
+            "evaluation_ms",
+            "queued_ms",
+            "attempts",
+            "completed_unix_s",
+            "reason",
+            "diagnostics",
+        ] {
+            columns.push(c.into());
+        }
+        let mut writer = csv::Writer::from_writer(Vec::new());
+        writer.write_record(&columns).expect("in memory");
+        String::from_utf8(writer.into_inner().expect("in memory")).expect("utf-8")
+    }
+
+    /// Appends one evaluation with a single write.
+    pub fn append_evaluation(&mut self, record: &EvaluationRecord) -> Result<()> {
+        let names = &self.meta.objective_names;
+        let (objectives, margin, reason, diagnostics): (Vec<String>, String, String, String) =
+            match &record.outcome {
+                Outcome::Feasible {
+                    objectives,
+                    diagnostics,
+                } => (
+                    objectives.iter().map(|v| v.to_string()).collect(),
+                    String::new(),
+                    String::new(),
+                    serde_json::to_string(diagnostics).expect("serialisable"),
+                ),
+                Outcome::Infeasible {
+                    reason,
+                    margin,
+                    diagnostics,
+                } => (
+                    vec![String::new(); names.len()],
+                    margin.to_string(),
+                    reason.clone(),
+                    serde_json::to_string(diagnostics).expect("serialisable"),
+                ),
+                Outcome::Error { message } => (
+                    vec![String::new(); names.len()],
+                    String::new(),
+                    message.clone(),
+                    String::new(),
+                ),
+            };
+        if objectives.len() != names.len() {
+            bail!(
+                "an outcome with {} objective values for {} names",
+                objectives.len(),
+                names.len()
+            );
+        }
+        let mut row = vec![
+            record.generation.to_string(),
+            record.index.to_string(),
+            record.job_id.to_string(),
+            record.outcome.status().to_string(),
+        ];
+        row.extend(objectives);
+        row.push(margin);
+        row.extend(record.genome.iter().map(|g| opt(*g)));
+        row.push(record.worker.clone());
+        row.push(format!("{:.3}", record.evaluation_ms));
+        row.push(format!("{:.3}", record.queued_ms));
+        row.push(record.attempts.to_string());
+        row.push(format!("{:.3}", record.completed_unix_s));
+        row.push(reason);
+        row.push(diagnostics);
+        let mut writer = csv::Writer::from_writer(Vec::with_capacity(256));
+        writer.write_record(&row)?;
+        let line = writer.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+        self.evaluations
+            .write_all(&line)
+            .context("cannot append to evaluations.csv")?;
+        Ok(())
+    }
+
+    /// Reads every recorded evaluation. A damaged last line (a write cut by a power
+    /// failure) is removed from the file; damage anywhere else is an error.
+    pub fn load_evaluations(&mut self) -> Result<Vec<EvaluationRecord>> {
+        let path = self.dir.join(EVALUATIONS);
+        let bytes = std::fs::read(&path).context("cannot read evaluations.csv")?;
+        let n_obj = self.meta.objective_names.len();
+        let n_genes = self.meta.gene_names.len();
+        let expected_columns = 4 + n_obj + 1 + n_genes + 7;
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .flexible(true)
+            .from_reader(bytes.as_slice());
+        let mut records = Vec::new();
+        let mut good_end = reader
+            .position()
+            .byte()
+            .max(Self::header(&self.meta).len() as u64);
+        let mut raw = csv::StringRecord::new();
+        loop {
+            let read = reader.read_record(&mut raw);
+            let at_end_of_file = reader.position().byte() as usize >= bytes.len();
+            let parsed = match read {
+                Ok(false) => break,
+                Ok(true) => parse_record(&raw, n_obj, n_genes, expected_columns),
+                Err(e) => Err(anyhow::anyhow!("{e}")),
+            };
+            let complete_line = bytes[..reader.position().byte() as usize].ends_with(b"\n");
+            match parsed {
+                Ok(record) if complete_line => {
+                    records.push(record);
+                    good_end = reader.position().byte();
+                }
+                Ok(_) | Err(_) if at_end_of_file => {
+                    tracing::warn!(
+                        "removing a damaged last line from evaluations.csv (a write was cut short)"
+                    );
+                    self.evaluations.set_len(good_end)?;
+                    self.evaluations.seek(SeekFrom::End(0))?;
+                    break;
+                }
+                Ok(_) => bail!("evaluations.csv has a line without its end before the last one"),
+                Err(e) => bail!(
+                    "evaluations.csv is damaged at line {}: {e}",
+                    raw.position().map(|p| p.line()).unwrap_or(0)
+                ),
+            }
+        }
+        Ok(records)
+    }
+
+    /// Syncs the evaluation log and replaces the checkpoint, history and best design.
+    pub fn save_checkpoint(&self, checkpoint: &Checkpoint) -> Result<()> {
+        self.evaluations.sync_data()?;
+        write_atomic(
+            &self.dir,
+            GENERATIONS,
+            history_csv(&checkpoint.history).as_bytes(),
+        )?;
+        let best = BestReport {
+            run_id: self.meta.run_id.clone(),
+            objective: self.meta.objective.clone(),
+            best: checkpoint.best.clone(),
+            generations: checkpoint.history.len() as u32,
+            stopped: checkpoint.stopped.clone(),
+        };
+        write_atomic(&self.dir, BEST, &json(&best))?;
+        write_atomic(&self.dir, CHECKPOINT, &json(checkpoint))
+    }
+
+    pub fn load_checkpoint(&self) -> Result<Checkpoint> {
+        let bytes =
+            std::fs::read(self.dir.join(CHECKPOINT)).context("cannot read checkpoint.json")?;
+        let checkpoint: Checkpoint =
+            serde_json::from_slice(&bytes).context("checkpoint.json is damaged")?;
+        if checkpoint.run_id != self.meta.run_id || checkpoint.config_hash != self.meta.config_hash
+        {
+            bail!("checkpoint.json belongs to another run or config");
+        }
+        Ok(checkpoint)
+    }
+}
+
+fn parse_opt(text: &str) -> Result<Option<f64>> {
+    if text.is_empty() {
+        Ok(None)
+    } else {
+        Ok(Some(
+            text.parse()
+                .with_context(|| format!("{text:?} is not a number"))?,
+        ))
+    }
+}
+
+fn parse_record(
+    raw: &csv::StringRecord,
+    n_obj: usize,
+    n_genes: usize,
+    expected: usize,
+) -> Result<EvaluationRecord> {
+    if raw.len() != expected {
+        bail!("{} columns, expected {expected}", raw.len());
+    }
+    let field = |i: usize| raw.get(i).unwrap_or("");
+    let status = field(3);
+    let objectives: Vec<Option<f64>> = (0..n_obj)
+        .map(|k| parse_opt(field(4 + k)))
+        .collect::<Result<_>>()?;
+    let margin = parse_opt(field(4 + n_obj))?;
+    let genes_at = 5 + n_obj;
+    let genome: Vec<Option<f64>> = (0..n_genes)
+        .map(|k| parse_opt(field(genes_at + k)))
+        .collect::<Result<_>>()?;
+    let tail = genes_at + n_genes;
+    let reason = field(tail + 5).to_string();
+    let diagnostics: Vec<(String, f64)> = if field(tail + 6).is_empty() {
+        Vec::new()
+    } else {
+        serde_json::from_str(field(tail + 6)).context("diagnostics")?
+    };
+    let outcome = match status {
+        "feasible" => Outcome::Feasible {
+            objectives: objectives
+                .into_iter()
+                .map(|v| v.context("a feasible row without an objective value"))
+                .collect::<Result<_>>()?,
+            diagnostics,
+        },
+        "infeasible" => Outcome::Infeasible {
+            reason,
+            margin: margin.context("an infeasible row without a margin")?,
+            diagnostics,
+        },
+        "error" => Outcome::Error { message: reason },
+        other => bail!("unknown status {other:?}"),
+    };
+    Ok(EvaluationRecord {
+        generation: field(0).parse()?,
+        index: field(1).parse()?,
+        job_id: field(2).parse()?,
+        genome,
+        outcome,
+        worker: field(tail).to_string(),
+        evaluation_ms: field(tail + 1).parse()?,
+        queued_ms: field(tail + 2).parse()?,
+        attempts: field(tail + 3).parse()?,
+        completed_unix_s: field(tail + 4).parse()?,
+    })
+}
+
+/// The convergence history as CSV.
+pub fn history_csv(history: &[GenerationRecord]) -> String {
+    let mut text = String::from(
+        "generation,best_objective,generation_best,mean_objective,feasible,infeasible,errors,evaluated,reused,restarted,stall_change,wall_s\n",
+    );
+    for h in history {
+        text += &format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+            h.generation,
+            opt(h.best_objective),
+            opt(h.generation_best),
+            opt(h.mean_objective),
+            h.feasible,
+            h.infeasible,
+            h.errors,
+            h.evaluated,
+            h.reused,
+            h.restarted,
+            opt(h.stall_change),
+            h.wall_s
+        );
+    }
+    text
+}
+
+/// Seconds since the Unix epoch.
+pub fn unix_now() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp_dir(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("qw-store-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        dir
+    }
+
+    fn meta(config: &RunConfig) -> RunMeta {
+        RunMeta {
+            run_id: "r1".into(),
+            config_hash: "abc".into(),
+            objective: config.run.objective.clone(),
+            objective_names: config.evaluation().objective_names(),
+            gene_names: config.genes.iter().map(|g| g.name.clone()).collect(),
+            created_unix_s: 0.0,
+            software: "test".into(),
+        }
+    }
+
+    fn record(i: u32, outcome: Outcome) -> EvaluationRecord {
+        EvaluationRecord {
+            generation: 2,
+            index: i,
+            job_id: (2 << 32) | u64::from(i),
+            genome: vec![
+                Some(0.1 + f64::from(i) / 3.0),
+                None,
+                Some(-1e-300),
+                Some(5.12),
+            ],
+            outcome,
+            worker: "w-1".into(),
+            evaluation_ms: 1.5,
+            queued_ms: 0.25,
+            attempts: 1,
+            completed_unix_s: 1.0e9,
+        }
+    }
+
+    #[test]
+    fn evaluations_round_trip_bit_for_bit_and_a_cut_line_is_removed() {
+        let dir = temp_dir("roundtrip");
+        let config = RunConfig::embedded_default();
+        let mut store = RunStore::create(&dir, &config, meta(&config)).unwrap();
+        let records = vec![
+            record(
+                0,
+                Outcome::Feasible {
+                    objectives: vec![std::f64::consts::PI / 7.0, 1.0 / 3.0],
+                    diagnostics: vec![("a,b \"quoted\"".into(), 0.1)],
+                },
+            ),
+            record(
+                1,
+                Outcome::Infeasible {
+                    reason: "margin, \"too small\"\nsecond line".into(),
+                    margin: -0.123456789012345,
+                    diagnostics: vec![],
+                },
+            ),
+            record(2, Outcome::error("bad genome")),
+        ];
+        for r in &records {
+            store.append_evaluation(r).unwrap();
+        }
+        assert_eq!(store.load_evaluations().unwrap(), records);
+        // Simulate a write cut short.
+        let path = dir.join(EVALUATIONS);
+        let mut f = OpenOptions::new().append(true).open(&path).unwrap();
+        f.write_all(b"2,3,99,feasi").unwrap();
+        drop(f);
+        let (mut store, _) = RunStore::open(&dir).unwrap();
+        assert_eq!(store.load_evaluations().unwrap(), records);
+        store.append_evaluation(&records[0]).unwrap();
+        assert_eq!(store.load_evaluations().unwrap().len(), 4);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn create_refuses_a_used_directory() {
+        let dir = temp_dir("used");
+        let config = RunConfig::embedded_default();
+        RunStore::create(&dir, &config, meta(&config)).unwrap();
+        assert!(RunStore::create(&dir, &config, meta(&config)).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn checkpoint_round_trips_exactly() {
+        let dir = temp_dir("checkpoint");
+        let config = RunConfig::embedded_default();
+        let store = RunStore::create(&dir, &config, meta(&config)).unwrap();
+        let checkpoint = Checkpoint {
+            format: 1,
+            run_id: "r1".into(),
+            config_hash: "abc".into(),
+            seed: u64::MAX,
+            generation: 3,
+            population: vec![vec![0.1 + 0.2, -2.0 / 3.0, 5e-324, 1.7976931348623157e308]],
+            history: vec![],
+            best: None,
+            stopped: None,
+        };
+        store.save_checkpoint(&checkpoint).unwrap();
+        assert_eq!(store.load_checkpoint().unwrap(), checkpoint);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,422 @@
+//! Message types of protocol version 1.
+//!
+//! Flow: the master serves the evaluation config on a queryable, named by the SHA-256 of
+//! its encoding; a worker announces itself ([`WorkerHello`]) and grants credits
+//! ([`Credit`]); the master sends at most that many jobs ([`JobBatch`]) to that worker
+//! only; the worker answers each job with a [`JobResult`], which also grants new credit.
+
+use crate::codec::{DecodeError, WireMessage};
+use quietwheel_core::{EvaluationConfig, Outcome};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::fmt;
+
+/// Longest run id or worker id accepted (they are key-expression chunks).
+pub const MAX_ID_LEN: usize = 64;
+/// Most genes a genome on the wire may have.
+pub const MAX_GENES: usize = 1024;
+/// Most jobs in one batch.
+pub const MAX_BATCH: usize = 4096;
+
+/// SHA-256 of the bincode encoding of an [`EvaluationConfig`].
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct ConfigHash(pub [u8; 32]);
+
+impl ConfigHash {
+    pub fn of(config: &EvaluationConfig) -> Self {
+        let bytes = bincode::serde::encode_to_vec(config, bincode::config::standard())
+            .expect("encoding into memory does not fail");
+        Self(Sha256::digest(&bytes).into())
+    }
+
+    /// Lower-case hex, as used in key expressions and file names.
+    pub fn to_hex(&self) -> String {
+        self.0.iter().map(|b| format!("{b:02x}")).collect()
+    }
+
+    pub fn from_hex(text: &str) -> Option<Self> {
+        if text.len() != 64 || !text.is_ascii() {
+            return None;
+        }
+        let mut out = [0u8; 32];
+        for (i, byte) in out.iter_mut().enumerate() {
+            *byte = u8::from_str_radix(&text[2 * i..2 * i + 2], 16).ok()?;
+        }
+        Some(Self(out))
+    }
+}
+
+impl fmt::Debug for ConfigHash {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "ConfigHash({})", &self.to_hex()[..16])
+    }
+}
+
+impl fmt::Display for ConfigHash {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.to_hex())
+    }
+}
+
+/// 64-bit FNV-1a digest of a genome's bits: lets the master check that a result answers
+/// the genome it sent.
+pub fn genome_digest(genome: &[f64]) -> u64 {
+    let mut hash = 0xcbf2_9ce4_8422_2325u64;
+    for value in genome {
+        for byte in value.to_bits().to_le_bytes() {
+            hash ^= u64::from(byte);
+            hash = hash.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    hash
+}
+
+/// Whether a string may be used as a run id or worker id (one key-expression chunk).
+pub fn is_valid_id(id: &str) -> bool {
+    !id.is_empty()
+        && id.len() <= MAX_ID_LEN
+        && id
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'-' | b'_' | b'.'))
+}
+
+/// Reply of the master's config queryable.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConfigReply {
+    pub hash: ConfigHash,
+    pub config: EvaluationConfig,
+}
+
+impl ConfigReply {
+    /// Checks that the config really has the hash it is named by.
+    pub fn verify(&self) -> Result<(), DecodeError> {
+        if ConfigHash::of(&self.config) != self.hash {
+            return Err(DecodeError::Invalid(
+                "config content does not match its hash".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl WireMessage for ConfigReply {
+    const KIND: u8 = 1;
+    const MAX_BYTES: usize = 16 << 20;
+}
+
+/// A worker's announcement when it joins a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorkerHello {
+    pub worker_id: String,
+    pub host: String,
+    /// Evaluations the worker runs at once.
+    pub slots: u32,
+    /// Version of the worker program.
+    pub software: String,
+}
+
+impl WireMessage for WorkerHello {
+    const KIND: u8 = 2;
+    const MAX_BYTES: usize = 4096;
+}
+
+/// Permission for the master to send `grant` more jobs to this worker.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Credit {
+    pub worker_id: String,
+    pub grant: u32,
+}
+
+impl WireMessage for Credit {
+    const KIND: u8 = 3;
+    const MAX_BYTES: usize = 256;
+}
+
+/// One design to evaluate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Job {
+    pub run_id: String,
+    /// Unique within the run; results are matched by it.
+    pub job_id: u64,
+    pub generation: u32,
+    /// Position of the design in its generation or sweep.
+    pub index: u32,
+    pub config_hash: ConfigHash,
+    pub genome: Vec<f64>,
+}
+
+/// Jobs assigned to one worker.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct JobBatch {
+    pub jobs: Vec<Job>,
+}
+
+impl JobBatch {
+    pub fn validate(&self) -> Result<(), DecodeError> {
+        if self.jobs.len() > MAX_BATCH {
+            return Err(DecodeError::Invalid(format!(
+                "{} jobs in one batch, at most {MAX_BATCH}",
+                self.jobs.len()
+            )));
+        }
+        if let Some(job) = self.jobs.iter().find(|j| j.genome.len() > MAX_GENES) {
+            return Err(DecodeError::Invalid(format!(
+                "job {} has {} genes, at most {MAX_GENES}",
+                job.job_id,
+                job.genome.len()
+            )));
+        }
+        Ok(())
+    }
+}
+
+impl WireMessage for JobBatch {
+    const KIND: u8 = 4;
+    const MAX_BYTES: usize = 1 << 20;
+}
+
+/// Wall times measured by the worker, in microseconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Timings {
+    /// From arrival at the worker to the start of the evaluation.
+    pub queued_us: u64,
+    /// The evaluation itself (config fetch excluded).
+    pub evaluation_us: u64,
+}
+
+/// What became of a job at the worker.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ResultStatus {
+    /// The design was evaluated.
+    Evaluated(Outcome),
+    /// The worker could not evaluate it (config unavailable, shutting down): the master
+    /// gives the job to another worker. Not an evaluation result.
+    Rejected { reason: String },
+}
+
+/// Answer to one job.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct JobResult {
+    pub run_id: String,
+    pub job_id: u64,
+    pub worker_id: String,
+    /// [`genome_digest`] of the job's genome.
+    pub genome_digest: u64,
+    pub status: ResultStatus,
+    pub timings: Timings,
+    /// New credit granted with this result (normally 1: the slot it frees).
+    pub credit: u32,
+}
+
+impl WireMessage for JobResult {
+    const KIND: u8 = 5;
+    const MAX_BYTES: usize = 1 << 20;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::codec::{decode, encode};
+    use proptest::prelude::*;
+    use quietwheel_core::analytic::RastriginConfig;
+    use quietwheel_core::{GeneSpec, GenomeSchema, Problem};
+
+    fn config() -> EvaluationConfig {
+        EvaluationConfig {
+            genes: GenomeSchema {
+                genes: vec![GeneSpec {
+                    name: "x".into(),
+                    lower: -1.0,
+                    upper: 1.0,
+                    integer: false,
+                    active_when: None,
+                }],
+            },
+            problem: Problem::ConstrainedRastrigin(RastriginConfig {
+                min_sum: 0.5,
+                cost_ms: 0,
+            }),
+        }
+    }
+
+    fn job(genome: Vec<f64>) -> Job {
+        Job {
+            run_id: "run-1".into(),
+            job_id: 7 << 32 | 3,
+            generation: 7,
+            index: 3,
+            config_hash: ConfigHash::of(&config()),
+            genome,
+        }
+    }
+
+    #[test]
+    fn hash_is_stable_and_content_sensitive() {
+        let a = ConfigHash::of(&config());
+        assert_eq!(a, ConfigHash::of(&config()));
+        let mut other = config();
+        other.genes.genes[0].upper = 2.0;
+        assert_ne!(a, ConfigHash::of(&other));
+        assert_eq!(ConfigHash::from_hex(&a.to_hex()), Some(a));
+        assert_eq!(ConfigHash::from_hex("zz"), None);
+        assert_eq!(ConfigHash::from_hex(&"é".repeat(32)), None);
+    }
+
+    #[test]
+    fn config_reply_verifies_its_hash() {
+        let mut reply = ConfigReply {
+            hash: ConfigHash::of(&config()),
+            config: config(),
+        };
+        let back: ConfigReply = decode(&encode(&reply)).unwrap();
+        assert_eq!(back, reply);
+        assert!(back.verify().is_ok());
+        reply.config.genes.genes[0].lower = -2.0;
+        assert!(reply.verify().is_err());
+    }
+
+    #[test]
+    fn every_message_round_trips() {
+        let result = JobResult {
+            run_id: "r".into(),
+            job_id: 1,
+            worker_id: "w".into(),
+            genome_digest: genome_digest(&[1.0]),
+            status: ResultStatus::Evaluated(Outcome::Infeasible {
+                reason: "fatigue".into(),
+                margin: -0.25,
+                diagnostics: vec![("safety".into(), 0.8)],
+            }),
+            timings: Timings {
+                queued_us: 3,
+                evaluation_us: 99,
+            },
+            credit: 1,
+        };
+        assert_eq!(decode::<JobResult>(&encode(&result)).unwrap(), result);
+        let batch = JobBatch {
+            jobs: vec![job(vec![0.25, -0.0, 1e300]), job(vec![])],
+        };
+        assert_eq!(decode::<JobBatch>(&encode(&batch)).unwrap(), batch);
+        let hello = WorkerHello {
+            worker_id: "host-1".into(),
+            host: "host".into(),
+            slots: 2,
+            software: "0.1.0".into(),
+        };
+        assert_eq!(decode::<WorkerHello>(&encode(&hello)).unwrap(), hello);
+        let credit = Credit {
+            worker_id: "w".into(),
+            grant: 4,
+        };
+        assert_eq!(decode::<Credit>(&encode(&credit)).unwrap(), credit);
+    }
+
+    #[test]
+    fn envelope_errors_are_reported() {
+        let credit = Credit {
+            worker_id: "w".into(),
+            grant: 4,
+        };
+        let bytes = encode(&credit);
+        assert_eq!(
+            decode::<JobBatch>(&bytes),
+            Err(DecodeError::WrongKind {
+                found: Credit::KIND,
+                expected: JobBatch::KIND
+            })
+        );
+        let mut wrong_version = bytes.clone();
+        wrong_version[4] = 9;
+        assert!(matches!(
+            decode::<Credit>(&wrong_version),
+            Err(DecodeError::WrongVersion { found: 9, .. })
+        ));
+        let mut bad_magic = bytes.clone();
+        bad_magic[0] = b'X';
+        assert_eq!(decode::<Credit>(&bad_magic), Err(DecodeError::BadMagic));
+        let mut trailing = bytes.clone();
+        trailing.push(0);
+        assert_eq!(
+            decode::<Credit>(&trailing),
+            Err(DecodeError::TrailingBytes(1))
+        );
+        assert_eq!(decode::<Credit>(&bytes[..3]), Err(DecodeError::TooShort(3)));
+        assert!(matches!(
+            decode::<Credit>(&bytes[..bytes.len() - 1]),
+            Err(DecodeError::Malformed(_))
+        ));
+        let huge = vec![0u8; Credit::MAX_BYTES + 1];
+        assert!(matches!(
+            decode::<Credit>(&huge),
+            Err(DecodeError::TooLarge { .. })
+        ));
+    }
+
+    #[test]
+    fn hostile_length_prefix_is_rejected_without_allocating() {
+        // A JobBatch claiming 2^62 jobs in a handful of bytes.
+        let mut bytes = encode(&JobBatch { jobs: vec![] });
+        bytes.truncate(7);
+        bytes.extend_from_slice(&[0xff, 0, 0, 0, 0, 0, 0, 0, 0x40]);
+        assert!(matches!(
+            decode::<JobBatch>(&bytes),
+            Err(DecodeError::Malformed(_))
+        ));
+    }
+
+    #[test]
+    fn batch_validation_bounds_content() {
+        let batch = JobBatch {
+            jobs: vec![job(vec![0.0; MAX_GENES + 1])],
+        };
+        assert!(batch.validate().is_err());
+        assert!(
+            JobBatch {
+                jobs: vec![job(vec![0.0; 4])]
+            }
+            .validate()
+            .is_ok()
+        );
+    }
+
+    #[test]
+    fn ids_are_key_expression_safe() {
+        assert!(is_valid_id("lab-pc3_worker.1"));
+        for bad in ["", "a/b", "*", "a$b", "a?", "a#b", &"x".repeat(65)] {
+            assert!(!is_valid_id(bad), "{bad:?}");
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn decoding_arbitrary_bytes_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..512)) {
+            let _ = decode::<JobBatch>(&bytes);
+            let _ = decode::<JobResult>(&bytes);
+            let _ = decode::<ConfigReply>(&bytes);
+            let _ = decode::<Credit>(&bytes);
+            let _ = decode::<WorkerHello>(&bytes);
+        }
+
+        #[test]
+        fn decoding_corrupted_messages_never_panics(
+            genome in proptest::collection::vec(any::<f64>(), 0..16),
+            flips in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..8),
+        ) {
+            let mut bytes = encode(&JobBatch { jobs: vec![job(genome)] });
+            for (at, value) in flips {
+                let n = bytes.len();
+                bytes[at % n] ^= value;
+            }
+            let _ = decode::<JobBatch>(&bytes);
+        }
+
+        #[test]
+        fn jobs_round_trip_bit_for_bit(genome in proptest::collection::vec(any::<f64>(), 0..64)) {
+            let batch = JobBatch { jobs: vec![job(genome.clone())] };
+            let back: JobBatch = decode(&encode(&batch)).unwrap();
+            let bits = |g: &[f64]| g.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(&back.jobs[0].genome), bits(&genome));
+        }
+    }
+}

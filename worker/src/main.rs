@@ -1,0 +1,105 @@
+//! quietwheel-worker: a stateless evaluator process. Start as many as the machines allow;
+//! they find the masters on the network, evaluate the designs they are sent and publish
+//! the results.
+
+use clap::Parser;
+use quietwheel_worker::{NetworkArgs, WorkerOptions, default_worker_id, run_worker};
+use std::process::ExitCode;
+use std::time::Duration;
+
+/// Evaluate candidate wheel designs for quietwheel masters on the network.
+#[derive(Parser, Debug)]
+#[command(version, about, long_about = None)]
+struct Cli {
+    #[command(flatten)]
+    network: NetworkArgs,
+    /// Evaluations run at once by this process (one per core is a good choice).
+    #[arg(long, default_value_t = 1)]
+    slots: u32,
+    /// Jobs requested beyond the slots, so the next one is at hand.
+    #[arg(long, default_value_t = 1)]
+    prefetch: u32,
+    /// Serve only this run id (default: every run found on the network).
+    #[arg(long)]
+    run: Option<String>,
+    /// Worker id on the network (default: host name, process id and a random suffix).
+    #[arg(long)]
+    id: Option<String>,
+    /// Seconds to wait for a config from the master.
+    #[arg(long, default_value_t = 10.0)]
+    config_timeout: f64,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| "info,zenoh=warn".into()),
+        )
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        .init();
+    if !(cli.config_timeout.is_finite() && cli.config_timeout > 0.0 && cli.config_timeout < 3600.0)
+    {
+        eprintln!(
+            "error: --config-timeout must be between 0 and 3600 s, got {}",
+            cli.config_timeout
+        );
+        return ExitCode::from(2);
+    }
+    let mut options = WorkerOptions::new(cli.id.unwrap_or_else(default_worker_id));
+    options.slots = cli.slots;
+    options.prefetch = cli.prefetch;
+    options.prefix = cli.network.prefix.clone();
+    options.run = cli.run;
+    options.config_timeout = Duration::from_secs_f64(cli.config_timeout);
+    let runtime = match tokio::runtime::Runtime::new() {
+        Ok(rt) => rt,
+        Err(e) => {
+            eprintln!("error: cannot start the async runtime: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    let result = runtime.block_on(async move {
+        let session = cli.network.open().await?;
+        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+        tokio::spawn(async move {
+            wait_for_stop_signal().await;
+            let _ = stop_tx.send(true);
+        });
+        let outcome = run_worker(session.clone(), options, stop_rx).await;
+        let _ = session.close().await;
+        outcome
+    });
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Ctrl-C or SIGTERM.
+async fn wait_for_stop_signal() {
+    #[cfg(unix)]
+    {
+        let mut term =
+            match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+                Ok(s) => s,
+                Err(_) => {
+                    let _ = tokio::signal::ctrl_c().await;
+                    return;
+                }
+            };
+        tokio::select! {
+            _ = tokio::signal::ctrl_c() => {}
+            _ = term.recv() => {}
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = tokio::signal::ctrl_c().await;
+    }
+}
