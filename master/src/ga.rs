@@ -521,6 +521,78 @@ mod tests {
         assert!(!stalled(&late_start, 50, 1e-6));
     }
 
+    /// Runs the engine alone (no dispatch) on the constrained Himmelblau problem.
+    fn optimise_himmelblau(seed: u64, generations: u32, radius: f64) -> f64 {
+        use quietwheel_core::Evaluator;
+        use quietwheel_core::analytic::{ConstrainedHimmelblau, HimmelblauConfig};
+        let gene = |n: &str| GeneSpec {
+            name: n.into(),
+            lower: -5.0,
+            upper: 5.0,
+            integer: false,
+            active_when: None,
+        };
+        let schema = GenomeSchema::new(vec![gene("x"), gene("y")]).unwrap();
+        let problem = ConstrainedHimmelblau::new(
+            schema.clone(),
+            HimmelblauConfig {
+                radius,
+                cost_ms: 0,
+            },
+        );
+        let mut settings = GaSettings::with_population(50);
+        settings.max_generations = generations;
+        let mut population =
+            initial_population(&schema, 50, &[], &mut generation_rng(seed, 0));
+        let mut best = f64::INFINITY;
+        for g in 0..generations {
+            let scores: Vec<Score> = population
+                .iter()
+                .map(|genome| match problem.evaluate(genome) {
+                    quietwheel_core::Outcome::Feasible { objectives, .. } => Some(objectives[0]),
+                    _ => None,
+                })
+                .collect();
+            best = scores.iter().flatten().fold(best, |a, &b| a.min(b));
+            population = next_generation(
+                &schema,
+                &settings,
+                &population,
+                &scores,
+                g + 1,
+                &mut generation_rng(seed, g + 1),
+            )
+            .population;
+        }
+        best
+    }
+
+    #[test]
+    fn finds_the_constrained_himmelblau_optimum() {
+        // Independent reference: the optimum lies on the circle of radius 3 (all four
+        // unconstrained minima are outside it); a dense search along the circle finds it.
+        let reference = (0..2_000_000)
+            .map(|k| {
+                let t = k as f64 / 2_000_000.0 * std::f64::consts::TAU;
+                quietwheel_core::analytic::himmelblau(3.0 * t.cos(), 3.0 * t.sin())
+            })
+            .fold(f64::INFINITY, f64::min);
+        // The death penalty makes the approach to an active constraint slow: 1000
+        // generations bring the best within 0.5 % of the optimum.
+        for seed in 1..=3 {
+            let found = optimise_himmelblau(seed, 1000, 3.0);
+            assert!(
+                found >= reference - 1e-9 && found - reference < 0.005 * reference,
+                "seed {seed}: found {found}, optimum {reference}"
+            );
+        }
+        // Without an active constraint, 200 generations reach a global minimum (f = 0).
+        for seed in 1..=3 {
+            let found = optimise_himmelblau(seed, 200, 10.0);
+            assert!(found < 0.05, "seed {seed}: found {found}");
+        }
+    }
+
     #[test]
     fn initial_population_uses_given_genomes_first() {
         let given = vec![vec![0.0, 2.0, 0.5]];

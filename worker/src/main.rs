@@ -54,6 +54,10 @@ fn main() -> ExitCode {
     options.prefix = cli.network.prefix.clone();
     options.run = cli.run;
     options.config_timeout = Duration::from_secs_f64(cli.config_timeout);
+    if let Err(e) = options.check().and_then(|_| cli.network.zenoh_config().map(|_| ())) {
+        eprintln!("error: {e:#}");
+        return ExitCode::from(2);
+    }
     let runtime = match tokio::runtime::Runtime::new() {
         Ok(rt) => rt,
         Err(e) => {
@@ -76,7 +80,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            ExitCode::from(1)
         }
     }
 }

@@ -56,7 +56,8 @@ impl WorkerOptions {
         }
     }
 
-    fn check(&self) -> anyhow::Result<()> {
+    /// Checks the options; errors name the option and the allowed range.
+    pub fn check(&self) -> anyhow::Result<()> {
         if !is_valid_id(&self.worker_id) {
             anyhow::bail!(
                 "worker id {:?} must be 1 to 64 letters, digits, '-', '_' or '.'",
@@ -64,10 +65,10 @@ impl WorkerOptions {
             );
         }
         if self.slots == 0 || self.slots > 1024 {
-            anyhow::bail!("slots must be between 1 and 1024, got {}", self.slots);
+            anyhow::bail!("--slots must be between 1 and 1024, got {}", self.slots);
         }
         if self.prefetch > 4096 {
-            anyhow::bail!("prefetch must be between 0 and 4096, got {}", self.prefetch);
+            anyhow::bail!("--prefetch must be between 0 and 4096, got {}", self.prefetch);
         }
         if let Some(run) = &self.run {
             RunKeys::new(&self.prefix, run)?;

@@ -1,0 +1,307 @@
+//! The dispatcher and a worker in one process over loopback Zenoh: bad genomes come back as
+//! error outcomes, hostile or malformed messages are dropped without harm, duplicate and
+//! stale results are dropped by job id, rejected jobs go to another worker.
+
+use quietwheel_core::analytic::RastriginConfig;
+use quietwheel_core::{EvaluationConfig, GeneSpec, GenomeSchema, Outcome, Problem};
+use quietwheel_master::dispatch::{DispatchOptions, Dispatcher};
+use quietwheel_protocol::messages::genome_digest;
+use quietwheel_protocol::{
+    ConfigHash, Credit, Job, JobBatch, JobResult, ResultStatus, RunKeys, Timings, decode, encode,
+};
+use quietwheel_worker::{NetworkArgs, WorkerOptions, run_worker};
+use std::net::TcpListener;
+use std::time::Duration;
+use tokio::sync::watch;
+use zenoh::qos::CongestionControl;
+
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn config() -> EvaluationConfig {
+    let gene = |name: &str| GeneSpec {
+        name: name.into(),
+        lower: -5.0,
+        upper: 5.0,
+        integer: false,
+        active_when: None,
+    };
+    EvaluationConfig {
+        genes: GenomeSchema {
+            genes: vec![gene("x"), gene("y")],
+        },
+        problem: Problem::ConstrainedRastrigin(RastriginConfig {
+            min_sum: -100.0,
+            cost_ms: 0,
+        }),
+    }
+}
+
+fn job(run: &str, hash: ConfigHash, id: u64, genome: Vec<f64>) -> Job {
+    Job {
+        run_id: run.into(),
+        job_id: id,
+        generation: 0,
+        index: id as u32,
+        config_hash: hash,
+        genome,
+    }
+}
+
+fn options() -> DispatchOptions {
+    DispatchOptions {
+        job_timeout: Duration::from_secs(20),
+        max_attempts: 3,
+        progress_every: Duration::from_secs(60),
+    }
+}
+
+async fn sessions() -> (zenoh::Session, zenoh::Session) {
+    let port = free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let master = NetworkArgs::loopback(vec![endpoint.clone()], vec![])
+        .open()
+        .await
+        .unwrap();
+    let worker = NetworkArgs::loopback(vec![], vec![endpoint])
+        .open()
+        .await
+        .unwrap();
+    (master, worker)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_genomes_and_hostile_messages_do_no_harm() {
+    let (master_session, worker_session) = sessions().await;
+    let run = "hostile";
+    let keys = RunKeys::new("quietwheel", run).unwrap();
+    let mut dispatcher = Dispatcher::start(master_session.clone(), keys.clone(), options())
+        .await
+        .unwrap();
+    let hash = dispatcher.publish_config(&config());
+    let (stop, stop_rx) = watch::channel(false);
+    let mut worker_options = WorkerOptions::new("w-real".into());
+    worker_options.run = Some(run.into());
+    let worker = tokio::spawn(run_worker(worker_session.clone(), worker_options, stop_rx));
+    assert_eq!(
+        dispatcher.wait_for_workers(1, Duration::from_secs(20)).await,
+        1
+    );
+
+    // Garbage on every key the master and the worker listen to.
+    let garbage: Vec<Vec<u8>> = vec![
+        vec![],
+        b"QWHL".to_vec(),
+        vec![0xff; 100_000],
+        {
+            let mut wrong_version = encode(&Credit {
+                worker_id: "w-real".into(),
+                grant: 1000,
+            });
+            wrong_version[4] = 99;
+            wrong_version
+        },
+        encode(&Credit {
+            worker_id: "someone-else".into(),
+            grant: 5,
+        }),
+    ];
+    for bytes in &garbage {
+        for key in [
+            keys.result("w-real"),
+            keys.credit("w-real"),
+            keys.hello("w-real"),
+            keys.jobs("w-real"),
+            keys.worker_token("w-real"),
+        ] {
+            worker_session
+                .put(key, bytes.clone())
+                .congestion_control(CongestionControl::Block)
+                .await
+                .unwrap();
+        }
+    }
+
+    let jobs = vec![
+        job(run, hash, 1, vec![1.0, 2.0]),
+        job(run, hash, 2, vec![f64::NAN, 0.0]),
+        job(run, hash, 3, vec![0.5]),
+        job(run, hash, 4, vec![9.0, 0.0]),
+        job(run, hash, 5, vec![0.0, 0.0]),
+    ];
+    let done = dispatcher.evaluate(jobs, |_| {}).await.unwrap();
+    assert_eq!(done.len(), 5);
+    assert!(done[0].outcome.is_feasible());
+    for bad in &done[1..4] {
+        assert!(
+            matches!(bad.outcome, Outcome::Error { .. }),
+            "{:?}",
+            bad.outcome
+        );
+    }
+    match &done[4].outcome {
+        Outcome::Feasible { objectives, .. } => assert_eq!(objectives[0], 0.0),
+        other => panic!("{other:?}"),
+    }
+    assert!(dispatcher.stats().malformed >= 3, "{:?}", dispatcher.stats());
+    assert!(!worker.is_finished(), "the worker survived");
+    stop.send(true).unwrap();
+    worker.await.unwrap().unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn duplicates_stale_results_and_rejections_are_handled_by_job_id() {
+    let (master_session, fake_session) = sessions().await;
+    let run = "fake";
+    let keys = RunKeys::new("quietwheel", run).unwrap();
+    let mut dispatcher = Dispatcher::start(master_session.clone(), keys.clone(), options())
+        .await
+        .unwrap();
+    let hash = dispatcher.publish_config(&config());
+
+    // A hand-made worker that answers every job twice, adds a result for an unknown job and
+    // one for a wrong genome, and rejects each job the first time it sees it.
+    let me = "fake-worker";
+    let jobs_sub = fake_session.declare_subscriber(keys.jobs(me)).await.unwrap();
+    let _token = fake_session
+        .liveliness()
+        .declare_token(keys.worker_token(me))
+        .await
+        .unwrap();
+    let put = |key: String, bytes: Vec<u8>| {
+        let s = fake_session.clone();
+        async move {
+            s.put(key, bytes)
+                .congestion_control(CongestionControl::Block)
+                .await
+                .unwrap()
+        }
+    };
+    put(
+        keys.credit(me),
+        encode(&Credit {
+            worker_id: me.into(),
+            grant: 2,
+        }),
+    )
+    .await;
+    let keys_for_fake = keys.clone();
+    let fake = tokio::spawn({
+        let session = fake_session.clone();
+        async move {
+            let mut rejected = std::collections::HashSet::new();
+            while let Ok(sample) = jobs_sub.recv_async().await {
+                let batch: JobBatch = decode(&sample.payload().to_bytes()).unwrap();
+                for job in batch.jobs {
+                    let answer = |status: ResultStatus, digest: u64, id: u64, credit: u32| JobResult {
+                        run_id: job.run_id.clone(),
+                        job_id: id,
+                        worker_id: me.into(),
+                        genome_digest: digest,
+                        status,
+                        timings: Timings::default(),
+                        credit,
+                    };
+                    let digest = genome_digest(&job.genome);
+                    let mut replies = Vec::new();
+                    if rejected.insert(job.job_id) {
+                        replies.push(answer(
+                            ResultStatus::Rejected {
+                                reason: "busy".into(),
+                            },
+                            digest,
+                            job.job_id,
+                            1,
+                        ));
+                    } else {
+                        let value = job.genome[0] * 10.0;
+                        let outcome = |v: f64| {
+                            ResultStatus::Evaluated(Outcome::Feasible {
+                                objectives: vec![v, 0.0],
+                                diagnostics: vec![],
+                            })
+                        };
+                        replies.push(answer(outcome(-1.0), digest ^ 1, job.job_id, 0));
+                        replies.push(answer(outcome(value), digest, job.job_id, 1));
+                        replies.push(answer(outcome(-2.0), digest, job.job_id, 0));
+                        replies.push(answer(outcome(-3.0), digest, 999_999, 0));
+                    }
+                    for r in replies {
+                        session
+                            .put(keys_for_fake.result(me), encode(&r))
+                            .congestion_control(CongestionControl::Block)
+                            .await
+                            .unwrap();
+                    }
+                }
+            }
+        }
+    });
+
+    let jobs: Vec<Job> = (0..6)
+        .map(|i| job(run, hash, i, vec![i as f64 / 10.0, 0.0]))
+        .collect();
+    let done = dispatcher.evaluate(jobs, |_| {}).await.unwrap();
+    assert_eq!(done.len(), 6);
+    for (i, c) in done.iter().enumerate() {
+        assert_eq!(c.job.job_id, i as u64, "ordered by index");
+        match &c.outcome {
+            Outcome::Feasible { objectives, .. } => {
+                assert_eq!(objectives[0], i as f64, "the first valid result won")
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+    let stats = dispatcher.stats();
+    assert_eq!(stats.rejected, 6);
+    assert!(stats.duplicates >= 6, "{stats:?}");
+    assert!(stats.malformed >= 6, "{stats:?}");
+    fake.abort();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_job_no_worker_finishes_is_abandoned_after_max_attempts() {
+    let (master_session, fake_session) = sessions().await;
+    let run = "silent";
+    let keys = RunKeys::new("quietwheel", run).unwrap();
+    let mut opts = options();
+    opts.job_timeout = Duration::from_millis(200);
+    opts.max_attempts = 2;
+    let mut dispatcher = Dispatcher::start(master_session.clone(), keys.clone(), opts)
+        .await
+        .unwrap();
+    let hash = dispatcher.publish_config(&config());
+    // A worker that takes jobs and never answers.
+    let me = "silent-worker";
+    let _sub = fake_session.declare_subscriber(keys.jobs(me)).await.unwrap();
+    let _token = fake_session
+        .liveliness()
+        .declare_token(keys.worker_token(me))
+        .await
+        .unwrap();
+    fake_session
+        .put(
+            keys.credit(me),
+            encode(&Credit {
+                worker_id: me.into(),
+                grant: 10,
+            }),
+        )
+        .congestion_control(CongestionControl::Block)
+        .await
+        .unwrap();
+    let done = dispatcher
+        .evaluate(vec![job(run, hash, 1, vec![0.0, 0.0])], |_| {})
+        .await
+        .unwrap();
+    match &done[0].outcome {
+        Outcome::Error { message } => assert!(message.contains("abandoned after 2"), "{message}"),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(dispatcher.stats().requeued_deadline, 2);
+}
