@@ -13,7 +13,9 @@
 pub mod analytic;
 pub mod evaluation;
 pub mod genome;
+pub mod numerics;
 pub mod problem;
+pub mod track;
 
 pub use evaluation::{Evaluator, Outcome};
 pub use genome::{GeneSpec, GenomeSchema};

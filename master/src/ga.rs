@@ -533,17 +533,11 @@ mod tests {
             active_when: None,
         };
         let schema = GenomeSchema::new(vec![gene("x"), gene("y")]).unwrap();
-        let problem = ConstrainedHimmelblau::new(
-            schema.clone(),
-            HimmelblauConfig {
-                radius,
-                cost_ms: 0,
-            },
-        );
+        let problem =
+            ConstrainedHimmelblau::new(schema.clone(), HimmelblauConfig { radius, cost_ms: 0 });
         let mut settings = GaSettings::with_population(50);
         settings.max_generations = generations;
-        let mut population =
-            initial_population(&schema, 50, &[], &mut generation_rng(seed, 0));
+        let mut population = initial_population(&schema, 50, &[], &mut generation_rng(seed, 0));
         let mut best = f64::INFINITY;
         for g in 0..generations {
             let scores: Vec<Score> = population

@@ -7,6 +7,8 @@ pub mod config;
 pub mod dispatch;
 pub mod ga;
 pub mod optimise;
+pub mod plot;
 pub mod rng;
 pub mod runner;
 pub mod store;
+pub mod track_report;

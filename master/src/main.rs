@@ -2,10 +2,10 @@
 //! evaluating candidates on workers over Zenoh (or on in-process workers by default).
 
 use clap::{Parser, Subcommand};
-use quietwheel_master::bench;
 use quietwheel_master::config::{ConfigError, RunConfig};
 use quietwheel_master::optimise::{Optimisation, Summary};
 use quietwheel_master::runner::{RunNetwork, default_local_workers, dispatch_options, new_run_id};
+use quietwheel_master::{bench, track_report};
 use quietwheel_worker::NetworkArgs;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -54,6 +54,23 @@ enum Command {
     DefaultConfig,
     /// Benchmark the dispatch of trivial jobs through the workers on the network.
     BenchDispatch(bench::BenchArgs),
+    /// Track receptances and decay rates (Timoshenko beam) as CSV and SVG.
+    Track {
+        /// Track config (TOML; default: the thesis's Table 4.2 track, see
+        /// `quietwheel-master default-track-config`).
+        config: Option<PathBuf>,
+        /// Output directory.
+        #[arg(long, default_value = "track")]
+        out: PathBuf,
+        #[arg(long, default_value_t = 50.0)]
+        min_hz: f64,
+        #[arg(long, default_value_t = 5000.0)]
+        max_hz: f64,
+        #[arg(long, default_value_t = 1.0)]
+        step_hz: f64,
+    },
+    /// Print the default track config (thesis Table 4.2).
+    DefaultTrackConfig,
 }
 
 fn main() -> ExitCode {
@@ -133,6 +150,29 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
         } => {
             let optimisation = Optimisation::resume(&run_dir)?;
             drive(optimisation, &run_dir, &network, local_workers)
+        }
+        Command::DefaultTrackConfig => {
+            print!(
+                "{}",
+                toml::to_string_pretty(&quietwheel_core::track::TrackConfig::default())?
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Track {
+            config,
+            out,
+            min_hz,
+            max_hz,
+            step_hz,
+        } => {
+            let config = match &config {
+                Some(path) => track_report::load_track_config(path)?,
+                None => quietwheel_core::track::TrackConfig::default(),
+            };
+            let grid = track_report::frequency_grid(min_hz, max_hz, step_hz)?;
+            track_report::write_track_report(&config, &grid, &out)?;
+            println!("track receptances and decay rates in {}", out.display());
+            Ok(ExitCode::SUCCESS)
         }
         Command::BenchDispatch(args) => {
             let rt = runtime()?;

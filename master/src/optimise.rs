@@ -398,3 +398,29 @@ fn check_objective_count(outcome: Outcome, expected: usize) -> Outcome {
         _ => outcome,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn initial_population_file_seeds_the_first_generation() {
+        let dir = std::env::temp_dir().join(format!("qw-optimise-init-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let seeds = dir.join("seeds.csv");
+        std::fs::write(&seeds, "x4,x3,x2,x1\n0.25,0.5,0.75,1\n-1,-2,-3,-4\n").unwrap();
+        let mut config = RunConfig::embedded_default();
+        config.ga.initial_population = Some(seeds);
+        let run = Optimisation::create(config.clone(), &dir.join("run"), "seeded").unwrap();
+        let population = &run.checkpoint.population;
+        assert_eq!(population.len(), config.ga.population);
+        assert_eq!(population[0], vec![1.0, 0.75, 0.5, 0.25]);
+        assert_eq!(population[1], vec![-4.0, -3.0, -2.0, -1.0]);
+        assert!(population[2..].iter().all(|g| run.schema.check(g).is_ok()));
+        // A resumed run continues from the same state.
+        let resumed = Optimisation::resume(&dir.join("run")).unwrap();
+        assert_eq!(resumed.checkpoint, run.checkpoint);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

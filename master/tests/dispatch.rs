@@ -89,7 +89,9 @@ async fn bad_genomes_and_hostile_messages_do_no_harm() {
     worker_options.run = Some(run.into());
     let worker = tokio::spawn(run_worker(worker_session.clone(), worker_options, stop_rx));
     assert_eq!(
-        dispatcher.wait_for_workers(1, Duration::from_secs(20)).await,
+        dispatcher
+            .wait_for_workers(1, Duration::from_secs(20))
+            .await,
         1
     );
 
@@ -148,7 +150,11 @@ async fn bad_genomes_and_hostile_messages_do_no_harm() {
         Outcome::Feasible { objectives, .. } => assert_eq!(objectives[0], 0.0),
         other => panic!("{other:?}"),
     }
-    assert!(dispatcher.stats().malformed >= 3, "{:?}", dispatcher.stats());
+    assert!(
+        dispatcher.stats().malformed >= 3,
+        "{:?}",
+        dispatcher.stats()
+    );
     assert!(!worker.is_finished(), "the worker survived");
     stop.send(true).unwrap();
     worker.await.unwrap().unwrap();
@@ -167,7 +173,10 @@ async fn duplicates_stale_results_and_rejections_are_handled_by_job_id() {
     // A hand-made worker that answers every job twice, adds a result for an unknown job and
     // one for a wrong genome, and rejects each job the first time it sees it.
     let me = "fake-worker";
-    let jobs_sub = fake_session.declare_subscriber(keys.jobs(me)).await.unwrap();
+    let jobs_sub = fake_session
+        .declare_subscriber(keys.jobs(me))
+        .await
+        .unwrap();
     let _token = fake_session
         .liveliness()
         .declare_token(keys.worker_token(me))
@@ -198,15 +207,16 @@ async fn duplicates_stale_results_and_rejections_are_handled_by_job_id() {
             while let Ok(sample) = jobs_sub.recv_async().await {
                 let batch: JobBatch = decode(&sample.payload().to_bytes()).unwrap();
                 for job in batch.jobs {
-                    let answer = |status: ResultStatus, digest: u64, id: u64, credit: u32| JobResult {
-                        run_id: job.run_id.clone(),
-                        job_id: id,
-                        worker_id: me.into(),
-                        genome_digest: digest,
-                        status,
-                        timings: Timings::default(),
-                        credit,
-                    };
+                    let answer =
+                        |status: ResultStatus, digest: u64, id: u64, credit: u32| JobResult {
+                            run_id: job.run_id.clone(),
+                            job_id: id,
+                            worker_id: me.into(),
+                            genome_digest: digest,
+                            status,
+                            timings: Timings::default(),
+                            credit,
+                        };
                     let digest = genome_digest(&job.genome);
                     let mut replies = Vec::new();
                     if rejected.insert(job.job_id) {
@@ -278,7 +288,10 @@ async fn a_job_no_worker_finishes_is_abandoned_after_max_attempts() {
     let hash = dispatcher.publish_config(&config());
     // A worker that takes jobs and never answers.
     let me = "silent-worker";
-    let _sub = fake_session.declare_subscriber(keys.jobs(me)).await.unwrap();
+    let _sub = fake_session
+        .declare_subscriber(keys.jobs(me))
+        .await
+        .unwrap();
     let _token = fake_session
         .liveliness()
         .declare_token(keys.worker_token(me))

@@ -54,7 +54,10 @@ fn main() -> ExitCode {
     options.prefix = cli.network.prefix.clone();
     options.run = cli.run;
     options.config_timeout = Duration::from_secs_f64(cli.config_timeout);
-    if let Err(e) = options.check().and_then(|_| cli.network.zenoh_config().map(|_| ())) {
+    if let Err(e) = options
+        .check()
+        .and_then(|_| cli.network.zenoh_config().map(|_| ()))
+    {
         eprintln!("error: {e:#}");
         return ExitCode::from(2);
     }

@@ -68,7 +68,10 @@ impl WorkerOptions {
             anyhow::bail!("--slots must be between 1 and 1024, got {}", self.slots);
         }
         if self.prefetch > 4096 {
-            anyhow::bail!("--prefetch must be between 0 and 4096, got {}", self.prefetch);
+            anyhow::bail!(
+                "--prefetch must be between 0 and 4096, got {}",
+                self.prefetch
+            );
         }
         if let Some(run) = &self.run {
             RunKeys::new(&self.prefix, run)?;

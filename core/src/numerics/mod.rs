@@ -1,0 +1,3 @@
+//! Numerical building blocks shared by the physics stages.
+
+pub mod quadrature;

@@ -1,0 +1,320 @@
+//! Track configuration. Defaults are the thesis's validation track (Table 4.2, 4.2):
+//! UIC54 rail, concrete bibloc sleepers 0.6 m apart, steel with rho = 7850 kg/m^3,
+//! E = 2.1e11 N/m^2, nu = 0.3.
+//!
+//! Table 4.2 gives pad stiffness 2.17e9 (vertical) / 1.67e8 (lateral) N/m^2 and ballast
+//! stiffness 1.17e8 / 5.83e7 N/m^2 (per metre of track, per rail). The ballast loss factor
+//! reads "2" in the extracted text; it is used as 2.0 (a highly damped ballast, in line with
+//! the values TWINS users quote for ballast).
+
+use serde::{Deserialize, Serialize};
+
+/// Bending properties of the rail in one direction.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BendingConfig {
+    /// Bending stiffness EI [N m^2].
+    pub bending_stiffness: f64,
+    /// Timoshenko shear coefficient kappa [-].
+    pub shear_coefficient: f64,
+}
+
+/// The rail as a beam.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RailConfig {
+    /// Young's modulus [N/m^2].
+    pub youngs_modulus: f64,
+    /// Poisson's ratio [-].
+    pub poisson_ratio: f64,
+    /// Density [kg/m^3].
+    pub density: f64,
+    /// Mass per unit length rho A [kg/m].
+    pub mass_per_length: f64,
+    /// Structural loss factor eta_r [-].
+    pub loss_factor: f64,
+    pub vertical: BendingConfig,
+    pub lateral: BendingConfig,
+    /// Transverse radius of the rail head r_2^R [m] (for the contact).
+    pub head_transverse_radius: f64,
+}
+
+/// Pad and ballast in one direction, per unit length of track (per rail).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupportConfig {
+    /// Rail pad stiffness per unit length k'_p [N/m^2].
+    pub pad_stiffness: f64,
+    /// Pad loss factor eta_p [-].
+    pub pad_loss_factor: f64,
+    /// Ballast stiffness per unit length k'_b [N/m^2].
+    pub ballast_stiffness: f64,
+    /// Ballast loss factor eta_b [-].
+    pub ballast_loss_factor: f64,
+}
+
+/// The foundation: sleepers between pad and ballast.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FoundationConfig {
+    /// Distance between sleepers [m].
+    pub sleeper_spacing: f64,
+    /// Sleeper mass per unit length of track, per rail, m'_s [kg/m].
+    pub sleeper_mass_per_length: f64,
+    pub vertical: SupportConfig,
+    pub lateral: SupportConfig,
+}
+
+/// Sleeper geometry used for its radiation (4.2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SleeperGeometry {
+    /// Length across the track of the radiating block [m].
+    pub length: f64,
+    pub height: f64,
+    pub width: f64,
+}
+
+/// A whole track configuration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackConfig {
+    pub rail: RailConfig,
+    pub foundation: FoundationConfig,
+    /// Level L_X = 20 log10 |X| of the cross receptance factor of Eq. 2.36-2.37 [dB].
+    pub cross_receptance_level_db: f64,
+    pub sleeper: SleeperGeometry,
+}
+
+impl Default for TrackConfig {
+    fn default() -> Self {
+        Self {
+            rail: RailConfig {
+                youngs_modulus: 2.1e11,
+                poisson_ratio: 0.3,
+                density: 7850.0,
+                mass_per_length: 54.43,
+                loss_factor: 0.02,
+                vertical: BendingConfig {
+                    bending_stiffness: 4.93e6,
+                    shear_coefficient: 0.4,
+                },
+                lateral: BendingConfig {
+                    bending_stiffness: 0.87e6,
+                    shear_coefficient: 0.4,
+                },
+                head_transverse_radius: 0.3,
+            },
+            foundation: FoundationConfig {
+                sleeper_spacing: 0.6,
+                sleeper_mass_per_length: 203.33,
+                vertical: SupportConfig {
+                    pad_stiffness: 2.17e9,
+                    pad_loss_factor: 0.25,
+                    ballast_stiffness: 1.17e8,
+                    ballast_loss_factor: 2.0,
+                },
+                lateral: SupportConfig {
+                    pad_stiffness: 1.67e8,
+                    pad_loss_factor: 0.25,
+                    ballast_stiffness: 5.83e7,
+                    ballast_loss_factor: 2.0,
+                },
+            },
+            cross_receptance_level_db: -15.0,
+            sleeper: SleeperGeometry {
+                length: 0.84,
+                height: 0.22,
+                width: 0.25,
+            },
+        }
+    }
+}
+
+/// A track parameter out of its range; `field` is the path in a config file.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("{field}: {message}")]
+pub struct TrackConfigError {
+    pub field: String,
+    pub message: String,
+}
+
+fn check(
+    field: &str,
+    value: f64,
+    min: f64,
+    max: f64,
+    open_min: bool,
+) -> Result<(), TrackConfigError> {
+    let ok = value.is_finite() && value <= max && if open_min { value > min } else { value >= min };
+    if ok {
+        Ok(())
+    } else {
+        Err(TrackConfigError {
+            field: field.to_string(),
+            message: format!(
+                "must be {} {min} and <= {max}, got {value}",
+                if open_min { ">" } else { ">=" }
+            ),
+        })
+    }
+}
+
+impl TrackConfig {
+    /// Checks every parameter against its physical range.
+    pub fn validate(&self) -> Result<(), TrackConfigError> {
+        let r = &self.rail;
+        check(
+            "track.rail.youngs_modulus",
+            r.youngs_modulus,
+            0.0,
+            1e13,
+            true,
+        )?;
+        check("track.rail.poisson_ratio", r.poisson_ratio, -1.0, 0.5, true)?;
+        if r.poisson_ratio >= 0.5 {
+            return Err(TrackConfigError {
+                field: "track.rail.poisson_ratio".into(),
+                message: format!("must be < 0.5, got {}", r.poisson_ratio),
+            });
+        }
+        check("track.rail.density", r.density, 0.0, 1e5, true)?;
+        check(
+            "track.rail.mass_per_length",
+            r.mass_per_length,
+            0.0,
+            1e4,
+            true,
+        )?;
+        // Damping selects the outgoing waves of the infinite beam: it must not vanish.
+        check("track.rail.loss_factor", r.loss_factor, 0.0, 1.0, true)?;
+        for (name, b) in [("vertical", &r.vertical), ("lateral", &r.lateral)] {
+            check(
+                &format!("track.rail.{name}.bending_stiffness"),
+                b.bending_stiffness,
+                0.0,
+                1e12,
+                true,
+            )?;
+            check(
+                &format!("track.rail.{name}.shear_coefficient"),
+                b.shear_coefficient,
+                0.0,
+                1.0,
+                true,
+            )?;
+        }
+        check(
+            "track.rail.head_transverse_radius",
+            r.head_transverse_radius,
+            0.0,
+            100.0,
+            true,
+        )?;
+        let f = &self.foundation;
+        check(
+            "track.foundation.sleeper_spacing",
+            f.sleeper_spacing,
+            0.0,
+            10.0,
+            true,
+        )?;
+        check(
+            "track.foundation.sleeper_mass_per_length",
+            f.sleeper_mass_per_length,
+            0.0,
+            1e5,
+            false,
+        )?;
+        for (name, s) in [("vertical", &f.vertical), ("lateral", &f.lateral)] {
+            let p = format!("track.foundation.{name}");
+            check(
+                &format!("{p}.pad_stiffness"),
+                s.pad_stiffness,
+                0.0,
+                1e13,
+                true,
+            )?;
+            check(
+                &format!("{p}.pad_loss_factor"),
+                s.pad_loss_factor,
+                0.0,
+                10.0,
+                false,
+            )?;
+            check(
+                &format!("{p}.ballast_stiffness"),
+                s.ballast_stiffness,
+                0.0,
+                1e13,
+                true,
+            )?;
+            check(
+                &format!("{p}.ballast_loss_factor"),
+                s.ballast_loss_factor,
+                0.0,
+                10.0,
+                false,
+            )?;
+        }
+        check(
+            "track.cross_receptance_level_db",
+            self.cross_receptance_level_db,
+            -200.0,
+            0.0,
+            false,
+        )?;
+        let s = &self.sleeper;
+        check("track.sleeper.length", s.length, 0.0, 10.0, true)?;
+        check("track.sleeper.height", s.height, 0.0, 10.0, true)?;
+        check("track.sleeper.width", s.width, 0.0, 10.0, true)?;
+        Ok(())
+    }
+
+    /// Rail cross-section area A = (rho A) / rho [m^2].
+    pub fn rail_area(&self) -> f64 {
+        self.rail.mass_per_length / self.rail.density
+    }
+
+    /// Shear modulus G = E / (2 (1 + nu)).
+    pub fn shear_modulus(&self) -> f64 {
+        self.rail.youngs_modulus / (2.0 * (1.0 + self.rail.poisson_ratio))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_derive_the_documented_section() {
+        let t = TrackConfig::default();
+        t.validate().unwrap();
+        assert!((t.rail_area() - 6.934e-3).abs() < 1e-6);
+        assert!(
+            (t.rail.vertical.bending_stiffness / t.rail.youngs_modulus - 2.348e-5).abs() < 1e-8
+        );
+    }
+
+    #[test]
+    fn impossible_values_name_the_field() {
+        let mut t = TrackConfig::default();
+        t.foundation.vertical.pad_stiffness = -1.0;
+        assert_eq!(
+            t.validate().unwrap_err().field,
+            "track.foundation.vertical.pad_stiffness"
+        );
+        let mut t = TrackConfig::default();
+        t.rail.poisson_ratio = 0.5;
+        assert_eq!(t.validate().unwrap_err().field, "track.rail.poisson_ratio");
+        let mut t = TrackConfig::default();
+        t.rail.loss_factor = 0.0;
+        assert_eq!(t.validate().unwrap_err().field, "track.rail.loss_factor");
+        let mut t = TrackConfig::default();
+        t.rail.lateral.shear_coefficient = f64::NAN;
+        assert_eq!(
+            t.validate().unwrap_err().field,
+            "track.rail.lateral.shear_coefficient"
+        );
+    }
+}

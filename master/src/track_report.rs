@@ -1,0 +1,235 @@
+//! The `track` command: receptances and decay rates of a track configuration (thesis
+//! 2.4.1-2.4.2, Table 4.2 by default) on a frequency grid, written as CSV and SVG.
+
+use crate::config::ConfigError;
+use crate::plot::{LineChart, Series};
+use crate::store::write_atomic;
+use anyhow::{Context, Result};
+use quietwheel_core::track::timoshenko::TrackTable;
+use quietwheel_core::track::{TimoshenkoTrack, TrackConfig};
+use std::fmt::Write;
+use std::path::Path;
+
+/// ISO 3095:2013 lower limits of the track decay rate, drawn for comparison.
+const ISO_3095_DECAY: &str = include_str!("../../core/data/track_decay_iso3095_limit.csv");
+
+/// Reads a track config (TOML, every field of [`TrackConfig`]); errors name the field.
+pub fn load_track_config(path: &Path) -> Result<TrackConfig, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    let config: TrackConfig = toml::from_str(&text).map_err(|e| ConfigError::Parse {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    config.validate().map_err(|e| ConfigError::Field {
+        field: e.field,
+        message: e.message,
+    })?;
+    Ok(config)
+}
+
+/// A frequency grid from `min` to `max` in steps of `step` [Hz]; errors name the flag.
+pub fn frequency_grid(min: f64, max: f64, step: f64) -> Result<Vec<f64>, ConfigError> {
+    let bad = |field: &str, message: String| ConfigError::Field {
+        field: field.into(),
+        message,
+    };
+    if !(min.is_finite() && min > 0.0) {
+        return Err(bad("--min-hz", format!("must be > 0, got {min}")));
+    }
+    if !(max.is_finite() && max >= min && max <= 1e5) {
+        return Err(bad(
+            "--max-hz",
+            format!("must lie in [--min-hz, 100000], got {max}"),
+        ));
+    }
+    if !(step.is_finite() && step > 0.0 && (max - min) / step <= 1e6) {
+        return Err(bad(
+            "--step-hz",
+            format!("must be > 0 and give at most 1e6 points, got {step}"),
+        ));
+    }
+    let n = ((max - min) / step + 1e-9).floor() as usize + 1;
+    Ok((0..n).map(|i| min + i as f64 * step).collect())
+}
+
+fn db(x: num_complex::Complex64) -> f64 {
+    20.0 * x.norm().log10()
+}
+
+/// Computes the Timoshenko track on `grid` and writes the report into `dir`.
+pub fn write_track_report(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<TrackTable> {
+    let track = TimoshenkoTrack::new(config).map_err(|e| ConfigError::Field {
+        field: e.field,
+        message: e.message,
+    })?;
+    let table = track.tabulate(grid).map_err(|e| ConfigError::Field {
+        field: "--max-hz".into(),
+        message: e.to_string(),
+    })?;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    write_atomic(
+        dir,
+        "track.toml",
+        toml::to_string_pretty(config)?.as_bytes(),
+    )?;
+
+    let mut receptance = String::from(
+        "frequency_hz,vertical_re_m_per_n,vertical_im_m_per_n,vertical_db,vertical_phase_deg,lateral_re_m_per_n,lateral_im_m_per_n,lateral_db,lateral_phase_deg,cross_re_m_per_n,cross_im_m_per_n,cross_db,cross_phase_deg\n",
+    );
+    let mut decay = String::from(
+        "frequency_hz,vertical_wave1_db_per_m,vertical_wave2_db_per_m,lateral_wave1_db_per_m,lateral_wave2_db_per_m\n",
+    );
+    for (i, &f) in table.frequencies_hz.iter().enumerate() {
+        let r = &table.receptance[i];
+        let _ = write!(receptance, "{f}");
+        for h in [r.vertical, r.lateral, r.cross] {
+            let _ = write!(
+                receptance,
+                ",{},{},{:.4},{:.3}",
+                h.re,
+                h.im,
+                db(h),
+                h.arg().to_degrees()
+            );
+        }
+        receptance.push('\n');
+        let (v, l) = (&table.vertical_waves[i], &table.lateral_waves[i]);
+        let _ = writeln!(
+            decay,
+            "{f},{},{},{},{}",
+            v[0].decay_db_per_m, v[1].decay_db_per_m, l[0].decay_db_per_m, l[1].decay_db_per_m
+        );
+    }
+    write_atomic(dir, "track_receptance.csv", receptance.as_bytes())?;
+    write_atomic(dir, "track_decay.csv", decay.as_bytes())?;
+
+    let curve = |name: &str, values: Vec<f64>| Series {
+        name: name.into(),
+        points: table.frequencies_hz.iter().copied().zip(values).collect(),
+    };
+    let receptance_chart = LineChart {
+        title: "Rail receptance at the contact (Timoshenko beam)".into(),
+        x_label: "frequency [Hz]".into(),
+        y_label: "|H| [dB re 1 m/N]".into(),
+        log_x: true,
+        series: vec![
+            curve(
+                "vertical",
+                table.receptance.iter().map(|r| db(r.vertical)).collect(),
+            ),
+            curve(
+                "lateral",
+                table.receptance.iter().map(|r| db(r.lateral)).collect(),
+            ),
+            curve(
+                "cross",
+                table.receptance.iter().map(|r| db(r.cross)).collect(),
+            ),
+        ],
+    };
+    write_atomic(
+        dir,
+        "track_receptance.svg",
+        receptance_chart.to_svg().as_bytes(),
+    )?;
+
+    let iso: Vec<Vec<f64>> = ISO_3095_DECAY
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .filter_map(|l| l.split(',').map(|x| x.parse().ok()).collect())
+        .collect();
+    let decay_chart = LineChart {
+        title: "Track decay rate (least decaying wave)".into(),
+        x_label: "frequency [Hz]".into(),
+        y_label: "decay rate [dB/m]".into(),
+        log_x: true,
+        series: vec![
+            curve(
+                "vertical",
+                table
+                    .vertical_waves
+                    .iter()
+                    .map(|w| w[0].decay_db_per_m)
+                    .collect(),
+            ),
+            curve(
+                "lateral",
+                table
+                    .lateral_waves
+                    .iter()
+                    .map(|w| w[0].decay_db_per_m)
+                    .collect(),
+            ),
+            Series {
+                name: "ISO 3095 limit, vertical".into(),
+                points: iso.iter().map(|r| (r[0], r[1])).collect(),
+            },
+            Series {
+                name: "ISO 3095 limit, lateral".into(),
+                points: iso.iter().map(|r| (r[0], r[2])).collect(),
+            },
+        ],
+    };
+    write_atomic(dir, "track_decay.svg", decay_chart.to_svg().as_bytes())?;
+    Ok(table)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grids_and_their_errors() {
+        assert_eq!(frequency_grid(50.0, 5000.0, 1.0).unwrap().len(), 4951);
+        assert_eq!(frequency_grid(10.0, 10.0, 1.0).unwrap(), vec![10.0]);
+        for (min, max, step, field) in [
+            (0.0, 10.0, 1.0, "--min-hz"),
+            (10.0, 5.0, 1.0, "--max-hz"),
+            (10.0, 20.0, 0.0, "--step-hz"),
+        ] {
+            match frequency_grid(min, max, step) {
+                Err(ConfigError::Field { field: f, .. }) => assert_eq!(f, field),
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn report_files_are_written_and_consistent() {
+        let dir = std::env::temp_dir().join(format!("qw-track-report-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let grid = frequency_grid(50.0, 5000.0, 50.0).unwrap();
+        let table = write_track_report(&TrackConfig::default(), &grid, &dir).unwrap();
+        let csv = std::fs::read_to_string(dir.join("track_receptance.csv")).unwrap();
+        assert_eq!(csv.lines().count(), grid.len() + 1);
+        let first: Vec<f64> = csv
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert_eq!(first[0], 50.0);
+        assert_eq!(first[1], table.receptance[0].vertical.re);
+        assert!(
+            std::fs::read_to_string(dir.join("track_decay.svg"))
+                .unwrap()
+                .contains("ISO 3095")
+        );
+        let reread = load_track_config(&dir.join("track.toml")).unwrap();
+        assert_eq!(reread, TrackConfig::default());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn grid_past_the_validity_limit_is_refused() {
+        let dir = std::env::temp_dir().join(format!("qw-track-limit-{}", std::process::id()));
+        let grid = frequency_grid(50.0, 8000.0, 50.0).unwrap();
+        let err = write_track_report(&TrackConfig::default(), &grid, &dir).unwrap_err();
+        assert!(err.to_string().contains("not valid"), "{err}");
+    }
+}
