@@ -61,6 +61,28 @@ fn options() -> DispatchOptions {
     }
 }
 
+/// Waits, as a real worker does, until the run's master token is visible: the master
+/// declares it after its subscribers, so from then on puts reach them.
+async fn wait_for_master(session: &zenoh::Session, keys: &RunKeys) {
+    let tokens = session
+        .liveliness()
+        .declare_subscriber(keys.master_token())
+        .history(true)
+        .await
+        .unwrap();
+    tokio::time::timeout(Duration::from_secs(20), tokens.recv_async())
+        .await
+        .expect("the master token appears")
+        .unwrap();
+}
+
+/// Fails instead of hanging.
+async fn within<T>(future: impl std::future::Future<Output = T>) -> T {
+    tokio::time::timeout(Duration::from_secs(60), future)
+        .await
+        .expect("finished within 60 s")
+}
+
 async fn sessions() -> (zenoh::Session, zenoh::Session) {
     let port = free_port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
@@ -136,7 +158,7 @@ async fn bad_genomes_and_hostile_messages_do_no_harm() {
         job(run, hash, 4, vec![9.0, 0.0]),
         job(run, hash, 5, vec![0.0, 0.0]),
     ];
-    let done = dispatcher.evaluate(jobs, |_| {}).await.unwrap();
+    let done = within(dispatcher.evaluate(jobs, |_| {})).await.unwrap();
     assert_eq!(done.len(), 5);
     assert!(done[0].outcome.is_feasible());
     for bad in &done[1..4] {
@@ -182,6 +204,7 @@ async fn duplicates_stale_results_and_rejections_are_handled_by_job_id() {
         .declare_token(keys.worker_token(me))
         .await
         .unwrap();
+    wait_for_master(&fake_session, &keys).await;
     let put = |key: String, bytes: Vec<u8>| {
         let s = fake_session.clone();
         async move {
@@ -256,7 +279,7 @@ async fn duplicates_stale_results_and_rejections_are_handled_by_job_id() {
     let jobs: Vec<Job> = (0..6)
         .map(|i| job(run, hash, i, vec![i as f64 / 10.0, 0.0]))
         .collect();
-    let done = dispatcher.evaluate(jobs, |_| {}).await.unwrap();
+    let done = within(dispatcher.evaluate(jobs, |_| {})).await.unwrap();
     assert_eq!(done.len(), 6);
     for (i, c) in done.iter().enumerate() {
         assert_eq!(c.job.job_id, i as u64, "ordered by index");
@@ -287,6 +310,7 @@ async fn a_job_no_worker_finishes_is_abandoned_after_max_attempts() {
         .unwrap();
     let hash = dispatcher.publish_config(&config());
     // A worker that takes jobs and never answers.
+    wait_for_master(&fake_session, &keys).await;
     let me = "silent-worker";
     let _sub = fake_session
         .declare_subscriber(keys.jobs(me))
@@ -308,8 +332,7 @@ async fn a_job_no_worker_finishes_is_abandoned_after_max_attempts() {
         .congestion_control(CongestionControl::Block)
         .await
         .unwrap();
-    let done = dispatcher
-        .evaluate(vec![job(run, hash, 1, vec![0.0, 0.0])], |_| {})
+    let done = within(dispatcher.evaluate(vec![job(run, hash, 1, vec![0.0, 0.0])], |_| {}))
         .await
         .unwrap();
     match &done[0].outcome {
