@@ -13,6 +13,7 @@
 pub mod analytic;
 pub mod evaluation;
 pub mod genome;
+pub mod geometry;
 pub mod numerics;
 pub mod problem;
 pub mod track;

@@ -71,6 +71,11 @@ enum Command {
     },
     /// Print the default track config (thesis Table 4.2).
     DefaultTrackConfig,
+    /// Write the UIC54 and modified UIC54 rail profiles (outline files, properties, SVG).
+    RailProfiles {
+        #[arg(long, default_value = "rail-profiles")]
+        out: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -150,6 +155,11 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
         } => {
             let optimisation = Optimisation::resume(&run_dir)?;
             drive(optimisation, &run_dir, &network, local_workers)
+        }
+        Command::RailProfiles { out } => {
+            track_report::write_rail_profiles(&out)?;
+            println!("rail profiles in {}", out.display());
+            Ok(ExitCode::SUCCESS)
         }
         Command::DefaultTrackConfig => {
             print!(

@@ -209,6 +209,96 @@ impl LineChart {
     }
 }
 
+/// Cross-sections drawn to scale (equal axes), filled with transparent colours, with a
+/// 10 mm grid. Coordinates in metres.
+pub fn sections_svg(title: &str, sections: &[(&str, Vec<(f64, f64)>)]) -> String {
+    let all = sections.iter().flat_map(|(_, p)| p.iter());
+    let (x0, x1, y0, y1) = all.fold(
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
+        |(a, b, c, d), &(x, y)| (a.min(x), b.max(x), c.min(y), d.max(y)),
+    );
+    let (x0, x1, y0, y1) = if x0.is_finite() {
+        (x0, x1, y0, y1)
+    } else {
+        (0.0, 1.0, 0.0, 1.0)
+    };
+    let span = (x1 - x0).max(y1 - y0).max(1e-9);
+    let size = HEIGHT - TOP - BOTTOM;
+    let scale = size / span;
+    let fx = |x: f64| LEFT + (x - x0) * scale;
+    let fy = |y: f64| TOP + size - (y - y0) * scale;
+    let width = LEFT + (x1 - x0) * scale + 220.0;
+    let mut svg = String::new();
+    let _ = writeln!(
+        svg,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{HEIGHT}" viewBox="0 0 {width:.0} {HEIGHT}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let _ = writeln!(
+        svg,
+        r#"<text x="{LEFT}" y="24" font-size="15">{}</text>"#,
+        escape(title)
+    );
+    let step = 0.01;
+    let mut g = (x0 / step).floor() * step;
+    while g <= x1 + 1e-12 {
+        let _ = writeln!(
+            svg,
+            "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"#eee\"/>",
+            fx(g),
+            fy(y0),
+            fx(g),
+            fy(y1)
+        );
+        g += step;
+    }
+    let mut g = (y0 / step).floor() * step;
+    while g <= y1 + 1e-12 {
+        let _ = writeln!(
+            svg,
+            "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"#eee\"/>",
+            fx(x0),
+            fy(g),
+            fx(x1),
+            fy(g)
+        );
+        g += step;
+    }
+    for (k, (name, polygon)) in sections.iter().enumerate() {
+        let colour = COLOURS[k % COLOURS.len()];
+        let points: Vec<String> = polygon
+            .iter()
+            .map(|&(x, y)| format!("{:.2},{:.2}", fx(x), fy(y)))
+            .collect();
+        let _ = writeln!(
+            svg,
+            r#"<polygon points="{}" fill="{colour}" fill-opacity="0.25" stroke="{colour}" stroke-width="1.2"/>"#,
+            points.join(" ")
+        );
+        let ly = TOP + 16.0 + 16.0 * k as f64;
+        let lx = LEFT + (x1 - x0) * scale + 20.0;
+        let _ = writeln!(
+            svg,
+            r#"<rect x="{lx:.1}" y="{:.1}" width="14" height="10" fill="{colour}" fill-opacity="0.5"/><text x="{:.1}" y="{ly:.1}">{}</text>"#,
+            ly - 10.0,
+            lx + 20.0,
+            escape(name)
+        );
+    }
+    let _ = writeln!(
+        svg,
+        r#"<text x="{LEFT}" y="{:.1}">grid 10 mm</text>"#,
+        HEIGHT - 18.0
+    );
+    svg.push_str("</svg>\n");
+    svg
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

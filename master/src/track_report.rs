@@ -59,6 +59,42 @@ fn db(x: num_complex::Complex64) -> f64 {
     20.0 * x.norm().log10()
 }
 
+/// Writes the UIC54 and modified UIC54 profiles (outline files, section properties, a
+/// drawing) into `dir`.
+pub fn write_rail_profiles(dir: &Path) -> Result<()> {
+    use quietwheel_core::track::rail_profile::RailProfile;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut table =
+        String::from("profile,area_m2,centroid_height_m,second_moment_x_m4,second_moment_y_m4\n");
+    let mut drawn = Vec::new();
+    for (name, profile) in [
+        ("UIC54", RailProfile::uic54()),
+        ("UIC54 modified (thesis 4.5)", RailProfile::uic54_modified()),
+    ] {
+        let outline = profile.outline()?;
+        let file = if name == "UIC54" {
+            "uic54.outline"
+        } else {
+            "uic54_modified.outline"
+        };
+        write_atomic(dir, file, outline.to_text().as_bytes())?;
+        let p = outline.properties();
+        let _ = writeln!(
+            table,
+            "{name},{},{},{},{}",
+            p.area, p.centroid_y, p.second_moment_x, p.second_moment_y
+        );
+        drawn.push((name, outline.polygon(0.5e-3)));
+    }
+    write_atomic(dir, "rail_profiles.csv", table.as_bytes())?;
+    write_atomic(
+        dir,
+        "rail_profiles.svg",
+        crate::plot::sections_svg("Rail profiles", &drawn).as_bytes(),
+    )?;
+    Ok(())
+}
+
 /// Computes the Timoshenko track on `grid` and writes the report into `dir`.
 pub fn write_track_report(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<TrackTable> {
     let track = TimoshenkoTrack::new(config).map_err(|e| ConfigError::Field {
@@ -222,6 +258,24 @@ mod tests {
         );
         let reread = load_track_config(&dir.join("track.toml")).unwrap();
         assert_eq!(reread, TrackConfig::default());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn rail_profile_files_are_written() {
+        let dir = std::env::temp_dir().join(format!("qw-rail-profiles-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        write_rail_profiles(&dir).unwrap();
+        let outline = std::fs::read_to_string(dir.join("uic54.outline")).unwrap();
+        let parsed = quietwheel_core::geometry::Outline::parse(&outline).unwrap();
+        assert!((parsed.properties().area - 69.34e-4).abs() < 1e-6);
+        assert_eq!(
+            std::fs::read_to_string(dir.join("rail_profiles.svg"))
+                .unwrap()
+                .matches("<polygon")
+                .count(),
+            2
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

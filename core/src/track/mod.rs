@@ -6,6 +6,7 @@
 //!   continuous foundation, vertical and lateral, with the cross receptance of Eq. 2.36.
 
 pub mod config;
+pub mod rail_profile;
 pub mod timoshenko;
 
 pub use config::TrackConfig;

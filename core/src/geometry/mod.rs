@@ -1,0 +1,6 @@
+//! Plane geometry shared by the wheel and rail cross-sections: closed outlines made of
+//! straight segments and circular arcs, their discretisation and section properties.
+
+pub mod outline;
+
+pub use outline::{Outline, OutlineError, SectionProperties, Vertex};
