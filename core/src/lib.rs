@@ -14,6 +14,7 @@ pub mod analytic;
 pub mod evaluation;
 pub mod genome;
 pub mod geometry;
+pub mod mesh;
 pub mod numerics;
 pub mod problem;
 pub mod track;

@@ -3,4 +3,4 @@
 
 pub mod outline;
 
-pub use outline::{Outline, OutlineError, SectionProperties, Vertex};
+pub use outline::{Circle, Outline, OutlineError, SectionProperties, Vertex};

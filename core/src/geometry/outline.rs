@@ -23,6 +23,28 @@
 
 use std::fmt;
 
+/// The circle an arc of an outline lies on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Circle {
+    pub centre: (f64, f64),
+    pub radius: f64,
+}
+
+impl Circle {
+    /// The point of the circle nearest to `p` (radial projection).
+    pub fn project(&self, p: (f64, f64)) -> (f64, f64) {
+        let (dx, dy) = (p.0 - self.centre.0, p.1 - self.centre.1);
+        let d = dx.hypot(dy);
+        if d == 0.0 {
+            return p;
+        }
+        (
+            self.centre.0 + dx * self.radius / d,
+            self.centre.1 + dy * self.radius / d,
+        )
+    }
+}
+
 /// A vertex and the shape of the edge leaving it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Vertex {
@@ -257,26 +279,57 @@ impl Outline {
     /// The outline as a polygon (counter-clockwise, not closed), arcs divided into pieces
     /// no longer than `max_segment` and subtending at most 5 degrees.
     pub fn polygon(&self, max_segment: f64) -> Vec<(f64, f64)> {
+        self.discretise(max_segment, 5f64.to_radians(), false).0
+    }
+
+    /// The outline as points: arcs divided into pieces no longer than `max_segment` and
+    /// subtending at most `max_angle` radians, straight edges divided into pieces no longer
+    /// than `max_segment` when `split_lines`; with, for each piece (from point i to point
+    /// i + 1), the circle it approximates if it lies on an arc.
+    pub fn discretise(
+        &self,
+        max_segment: f64,
+        max_angle: f64,
+        split_lines: bool,
+    ) -> (Vec<(f64, f64)>, Vec<Option<Circle>>) {
         let n = self.vertices.len();
         let mut points = Vec::new();
+        let mut circles = Vec::new();
         for i in 0..n {
             let a = self.vertices[i];
             let b = self.vertices[(i + 1) % n];
             points.push((a.x, a.y));
             if a.arc_radius == 0.0 {
+                let pieces = if split_lines {
+                    (((b.x - a.x).hypot(b.y - a.y) / max_segment).ceil() as usize).max(1)
+                } else {
+                    1
+                };
+                for k in 1..pieces {
+                    let t = k as f64 / pieces as f64;
+                    points.push((a.x + t * (b.x - a.x), a.y + t * (b.y - a.y)));
+                }
+                circles.extend(std::iter::repeat_n(None, pieces));
                 continue;
             }
             let (cx, cy, start, sweep) = arc_geometry(a, b);
             let radius = a.arc_radius.abs();
             let pieces = ((radius * sweep.abs() / max_segment).ceil() as usize)
-                .max((sweep.abs() / 5f64.to_radians()).ceil() as usize)
+                .max((sweep.abs() / max_angle).ceil() as usize)
                 .max(1);
             for k in 1..pieces {
                 let t = start + sweep * k as f64 / pieces as f64;
                 points.push((cx + radius * t.cos(), cy + radius * t.sin()));
             }
+            circles.extend(std::iter::repeat_n(
+                Some(Circle {
+                    centre: (cx, cy),
+                    radius,
+                }),
+                pieces,
+            ));
         }
-        points
+        (points, circles)
     }
 
     /// Section properties of the enclosed area.

@@ -1,0 +1,526 @@
+//! Quadratic triangle meshes of cross-sections (thesis 3.5.2.2: quadratic elements, maximum
+//! size h = 7 mm by default). A constrained Delaunay triangulation of the outline is refined
+//! (Ruppert/Chew refinement of the `spade` crate) until no triangle is larger than an
+//! equilateral one of side h and no angle is below the limit; mid-side nodes are added and
+//! those on curved boundaries, like every boundary vertex of an arc, are moved onto the arc,
+//! so the 6-node elements follow the true boundary.
+//!
+//! Node order of an element: corners 0, 1, 2 counter-clockwise, then the mid-side nodes of
+//! edges 0-1, 1-2 and 2-0.
+
+use crate::geometry::{Circle, Outline};
+use spade::{
+    AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
+};
+use std::collections::HashMap;
+
+/// How to mesh.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshOptions {
+    /// Largest element edge [m] (thesis: 0.007).
+    pub max_element_size: f64,
+    /// Smallest angle the refinement aims for [degrees]; at most 30.
+    pub min_angle_deg: f64,
+}
+
+impl Default for MeshOptions {
+    fn default() -> Self {
+        Self {
+            max_element_size: 0.007,
+            min_angle_deg: 25.0,
+        }
+    }
+}
+
+/// Why a mesh could not be made or is unfit.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MeshError {
+    #[error("mesh option {field} = {value}: {message}")]
+    Option {
+        field: &'static str,
+        value: f64,
+        message: &'static str,
+    },
+    #[error("the triangulation failed: {0}")]
+    Triangulation(String),
+    #[error("the refinement did not finish within {0} added vertices; increase the element size")]
+    Incomplete(usize),
+    #[error("element {element} is inverted or degenerate (Jacobian ratio {ratio:.3})")]
+    BadElement { element: usize, ratio: f64 },
+}
+
+/// A mesh of 6-node triangles.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh {
+    pub nodes: Vec<[f64; 2]>,
+    pub elements: Vec<[usize; 6]>,
+}
+
+/// Quality figures of a mesh.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshQuality {
+    pub elements: usize,
+    pub nodes: usize,
+    /// Smallest corner angle of the straight-sided triangles [degrees].
+    pub min_angle_deg: f64,
+    /// Longest corner-to-corner edge [m].
+    pub max_edge: f64,
+    /// Smallest ratio of the Jacobian determinant (at corners and Gauss points) to that of
+    /// the straight-sided triangle: 1 for straight elements, > 0 for valid curved ones.
+    pub min_jacobian_ratio: f64,
+}
+
+/// Shape functions of the 6-node triangle at (xi, eta) and their derivatives.
+pub fn shape_functions(xi: f64, eta: f64) -> ([f64; 6], [[f64; 6]; 2]) {
+    let zeta = 1.0 - xi - eta;
+    let n = [
+        zeta * (2.0 * zeta - 1.0),
+        xi * (2.0 * xi - 1.0),
+        eta * (2.0 * eta - 1.0),
+        4.0 * zeta * xi,
+        4.0 * xi * eta,
+        4.0 * eta * zeta,
+    ];
+    let d_xi = [
+        1.0 - 4.0 * zeta,
+        4.0 * xi - 1.0,
+        0.0,
+        4.0 * (zeta - xi),
+        4.0 * eta,
+        -4.0 * eta,
+    ];
+    let d_eta = [
+        1.0 - 4.0 * zeta,
+        0.0,
+        4.0 * eta - 1.0,
+        -4.0 * xi,
+        4.0 * xi,
+        4.0 * (zeta - eta),
+    ];
+    (n, [d_xi, d_eta])
+}
+
+/// Six-point Gauss rule on the reference triangle (degree 4; Dunavant 1985):
+/// (xi, eta, weight), weights summing to 1/2.
+pub const TRIANGLE_GAUSS_6: [(f64, f64, f64); 6] = [
+    (
+        0.445_948_490_915_965,
+        0.445_948_490_915_965,
+        0.111_690_794_839_005,
+    ),
+    (
+        0.108_103_018_168_070,
+        0.445_948_490_915_965,
+        0.111_690_794_839_005,
+    ),
+    (
+        0.445_948_490_915_965,
+        0.108_103_018_168_070,
+        0.111_690_794_839_005,
+    ),
+    (
+        0.091_576_213_509_771,
+        0.091_576_213_509_771,
+        0.054_975_871_827_661,
+    ),
+    (
+        0.816_847_572_980_459,
+        0.091_576_213_509_771,
+        0.054_975_871_827_661,
+    ),
+    (
+        0.091_576_213_509_771,
+        0.816_847_572_980_459,
+        0.054_975_871_827_661,
+    ),
+];
+
+impl Mesh {
+    /// Jacobian determinant of element `e` at (xi, eta).
+    pub fn jacobian(&self, e: usize, xi: f64, eta: f64) -> f64 {
+        let (_, d) = shape_functions(xi, eta);
+        let el = &self.elements[e];
+        let (mut a, mut b, mut c, mut dd) = (0.0, 0.0, 0.0, 0.0);
+        for k in 0..6 {
+            let [x, y] = self.nodes[el[k]];
+            a += d[0][k] * x;
+            b += d[0][k] * y;
+            c += d[1][k] * x;
+            dd += d[1][k] * y;
+        }
+        a * dd - b * c
+    }
+
+    /// Area of the meshed region (isoparametric integration).
+    pub fn area(&self) -> f64 {
+        (0..self.elements.len())
+            .map(|e| {
+                TRIANGLE_GAUSS_6
+                    .iter()
+                    .map(|&(xi, eta, w)| w * self.jacobian(e, xi, eta))
+                    .sum::<f64>()
+            })
+            .sum()
+    }
+
+    pub fn quality(&self) -> MeshQuality {
+        let mut min_angle = f64::INFINITY;
+        let mut max_edge: f64 = 0.0;
+        let mut min_ratio = f64::INFINITY;
+        for (e, el) in self.elements.iter().enumerate() {
+            let p: Vec<[f64; 2]> = (0..3).map(|k| self.nodes[el[k]]).collect();
+            for k in 0..3 {
+                let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
+                let (u, v) = ([b[0] - a[0], b[1] - a[1]], [c[0] - a[0], c[1] - a[1]]);
+                let cos = (u[0] * v[0] + u[1] * v[1]) / (u[0].hypot(u[1]) * v[0].hypot(v[1]));
+                min_angle = min_angle.min(cos.clamp(-1.0, 1.0).acos().to_degrees());
+                max_edge = max_edge.max(u[0].hypot(u[1]));
+            }
+            let straight = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
+                - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
+            let samples = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]
+                .into_iter()
+                .chain(TRIANGLE_GAUSS_6.iter().map(|&(x, y, _)| (x, y)));
+            for (xi, eta) in samples {
+                min_ratio = min_ratio.min(self.jacobian(e, xi, eta) / straight);
+            }
+        }
+        MeshQuality {
+            elements: self.elements.len(),
+            nodes: self.nodes.len(),
+            min_angle_deg: min_angle,
+            max_edge,
+            min_jacobian_ratio: min_ratio,
+        }
+    }
+
+    /// Fails on the first element whose Jacobian ratio is below `min_ratio`.
+    pub fn check(&self, min_ratio: f64) -> Result<(), MeshError> {
+        for e in 0..self.elements.len() {
+            let el = &self.elements[e];
+            let p: Vec<[f64; 2]> = (0..3).map(|k| self.nodes[el[k]]).collect();
+            let straight = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
+                - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
+            for (xi, eta) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]
+                .into_iter()
+                .chain(TRIANGLE_GAUSS_6.iter().map(|&(x, y, _)| (x, y)))
+            {
+                let ratio = self.jacobian(e, xi, eta) / straight;
+                if ratio.is_nan() || ratio < min_ratio || straight <= 0.0 {
+                    return Err(MeshError::BadElement { element: e, ratio });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The nearest boundary piece to `p`: its index and distance.
+fn nearest_piece(p: (f64, f64), points: &[(f64, f64)]) -> (usize, f64) {
+    let n = points.len();
+    let mut best = (0, f64::INFINITY);
+    for i in 0..n {
+        let (a, b) = (points[i], points[(i + 1) % n]);
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let t = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+        let d = (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy);
+        if d < best.1 {
+            best = (i, d);
+        }
+    }
+    best
+}
+
+/// Meshes the region inside `outline`.
+pub fn mesh_outline(outline: &Outline, options: &MeshOptions) -> Result<Mesh, MeshError> {
+    let h = options.max_element_size;
+    if !(h.is_finite() && h > 0.0) {
+        return Err(MeshError::Option {
+            field: "max_element_size",
+            value: h,
+            message: "must be a finite length > 0",
+        });
+    }
+    if !(options.min_angle_deg.is_finite() && (0.0..=30.0).contains(&options.min_angle_deg)) {
+        return Err(MeshError::Option {
+            field: "min_angle_deg",
+            value: options.min_angle_deg,
+            message: "must lie between 0 and 30 degrees",
+        });
+    }
+    // Quadratic elements with mid-side nodes on the arc follow a 30-degree piece of arc
+    // closely (geometric error below 1e-4 of the radius); finer pieces would only force
+    // tiny elements into small fillets.
+    let (points, circles) = outline.discretise(h, 30f64.to_radians(), true);
+    let props = outline.properties();
+    let budget =
+        ((props.area / (0.25 * 3f64.sqrt() * h * h)) * 8.0) as usize + 10 * points.len() + 1000;
+    if budget > 5_000_000 {
+        return Err(MeshError::Option {
+            field: "max_element_size",
+            value: h,
+            message: "gives more than a few million elements for this outline",
+        });
+    }
+    let mut area_limit = 0.25 * 3f64.sqrt() * h * h;
+    for _attempt in 0..8 {
+        let triangles = triangulate(&points, area_limit, options.min_angle_deg, budget)?;
+        let longest = triangles
+            .iter()
+            .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
+            .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+            .fold(0.0, f64::max);
+        if longest <= 1.0001 * h {
+            return Ok(build(&triangles, &points, &circles, h));
+        }
+        area_limit *= 0.7;
+    }
+    Err(MeshError::Triangulation(format!(
+        "could not bring every edge below {h} m"
+    )))
+}
+
+fn triangulate(
+    points: &[(f64, f64)],
+    area_limit: f64,
+    min_angle_deg: f64,
+    budget: usize,
+) -> Result<Vec<[[f64; 2]; 3]>, MeshError> {
+    let outcome = std::panic::catch_unwind(|| {
+        let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
+        cdt.add_constraint_edges(points.iter().map(|&(x, y)| Point2::new(x, y)), true)
+            .map_err(|e| MeshError::Triangulation(format!("{e:?}")))?;
+        let result = cdt.refine(
+            RefinementParameters::<f64>::new()
+                .with_max_allowed_area(area_limit)
+                .with_angle_limit(AngleLimit::from_deg(min_angle_deg))
+                .exclude_outer_faces(true)
+                .with_max_additional_vertices(budget),
+        );
+        if !result.refinement_complete {
+            return Err(MeshError::Incomplete(budget));
+        }
+        let excluded: std::collections::HashSet<_> = result.excluded_faces.into_iter().collect();
+        Ok(cdt
+            .inner_faces()
+            .filter(|f| !excluded.contains(&f.fix()))
+            .map(|f| {
+                f.vertices().map(|v| {
+                    let p = v.position();
+                    [p.x, p.y]
+                })
+            })
+            .collect())
+    });
+    outcome.unwrap_or_else(|_| {
+        Err(MeshError::Triangulation(
+            "the triangulation library failed on this outline (nearly touching edges?)".into(),
+        ))
+    })
+}
+
+/// Numbers the nodes, orients the elements, adds mid-side nodes and moves boundary nodes
+/// of arcs onto their circles.
+fn build(
+    triangles: &[[[f64; 2]; 3]],
+    points: &[(f64, f64)],
+    circles: &[Option<Circle>],
+    h: f64,
+) -> Mesh {
+    let key = |p: [f64; 2]| (p[0].to_bits(), p[1].to_bits());
+    let mut index: HashMap<(u64, u64), usize> = HashMap::new();
+    let mut nodes: Vec<[f64; 2]> = Vec::new();
+    let mut corner_elements = Vec::with_capacity(triangles.len());
+    for t in triangles {
+        let mut ids = [0usize; 3];
+        for k in 0..3 {
+            ids[k] = *index.entry(key(t[k])).or_insert_with(|| {
+                nodes.push(t[k]);
+                nodes.len() - 1
+            });
+        }
+        let [a, b, c] = ids.map(|i| nodes[i]);
+        let signed = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+        if signed < 0.0 {
+            ids.swap(1, 2);
+        }
+        corner_elements.push(ids);
+    }
+    // Boundary edges belong to one element only.
+    let mut edge_count: HashMap<(usize, usize), usize> = HashMap::new();
+    for ids in &corner_elements {
+        for k in 0..3 {
+            let (a, b) = (ids[k], ids[(k + 1) % 3]);
+            *edge_count.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    let tolerance = 1e-6 * h;
+    let circle_at = |p: [f64; 2]| {
+        let (piece, distance) = nearest_piece((p[0], p[1]), points);
+        if distance <= tolerance.max(0.05 * h) {
+            circles[piece]
+        } else {
+            None
+        }
+    };
+    // Corner nodes on arcs (input points and refinement points on split chords).
+    let mut on_boundary = vec![false; nodes.len()];
+    for (&(a, b), &count) in &edge_count {
+        if count == 1 {
+            on_boundary[a] = true;
+            on_boundary[b] = true;
+        }
+    }
+    for (i, node) in nodes.iter_mut().enumerate() {
+        if on_boundary[i]
+            && let Some(circle) = circle_at(*node)
+        {
+            let p = circle.project((node[0], node[1]));
+            *node = [p.0, p.1];
+        }
+    }
+    let mut midside: HashMap<(usize, usize), usize> = HashMap::new();
+    let mut elements = Vec::with_capacity(corner_elements.len());
+    for ids in corner_elements {
+        let mut element = [ids[0], ids[1], ids[2], 0, 0, 0];
+        for k in 0..3 {
+            let (a, b) = (ids[k], ids[(k + 1) % 3]);
+            let edge = (a.min(b), a.max(b));
+            let id = *midside.entry(edge).or_insert_with(|| {
+                let (pa, pb) = (nodes[a], nodes[b]);
+                let mut m = [0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1])];
+                if edge_count[&edge] == 1
+                    && let Some(circle) = circle_at(m)
+                {
+                    let p = circle.project((m[0], m[1]));
+                    m = [p.0, p.1];
+                }
+                nodes.push(m);
+                nodes.len() - 1
+            });
+            element[3 + k] = id;
+        }
+        elements.push(element);
+    }
+    Mesh { nodes, elements }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Vertex;
+    use std::f64::consts::PI;
+
+    fn disc(r: f64) -> Outline {
+        Outline::new(vec![
+            Vertex::arc(r, 0.0, r),
+            Vertex::arc(0.0, r, r),
+            Vertex::arc(-r, 0.0, r),
+            Vertex::arc(0.0, -r, r),
+        ])
+        .unwrap()
+    }
+
+    #[test]
+    fn rectangle_area_is_exact_and_quality_holds() {
+        let o = Outline::parse("0 0\n0.1 0\n0.1 0.04\n0 0.04\n").unwrap();
+        let mesh = mesh_outline(&o, &MeshOptions::default()).unwrap();
+        assert!((mesh.area() - 0.004).abs() < 1e-15);
+        let q = mesh.quality();
+        assert!(q.min_angle_deg >= 24.9, "{q:?}");
+        assert!(q.max_edge <= 0.007 * 1.0001, "{q:?}");
+        assert!((q.min_jacobian_ratio - 1.0).abs() < 1e-9);
+        mesh.check(0.5).unwrap();
+    }
+
+    #[test]
+    fn curved_boundaries_are_followed_by_the_quadratic_elements() {
+        // With nodes on the circle, straight-sided triangles err by O(h^2) in area,
+        // quadratic ones (mid-side nodes on the circle) by O(h^4).
+        let r = 0.05;
+        let exact = PI * r * r;
+        let mut errors = Vec::new();
+        for h in [0.02, 0.01, 0.005] {
+            let mesh = mesh_outline(
+                &disc(r),
+                &MeshOptions {
+                    max_element_size: h,
+                    min_angle_deg: 25.0,
+                },
+            )
+            .unwrap();
+            mesh.check(0.5).unwrap();
+            let straight: f64 = mesh
+                .elements
+                .iter()
+                .map(|el| {
+                    let [a, b, c] = [el[0], el[1], el[2]].map(|i| mesh.nodes[i]);
+                    0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]))
+                })
+                .sum();
+            let quadratic = (mesh.area() / exact - 1.0).abs();
+            assert!(quadratic < 1e-2 * (straight / exact - 1.0).abs(), "h {h}");
+            errors.push(quadratic);
+        }
+        // Fourth order: halving h divides the error by about 16.
+        assert!(
+            errors[0] / errors[1] > 10.0 && errors[1] / errors[2] > 10.0,
+            "{errors:?}"
+        );
+        assert!(errors[2] < 1e-7, "{errors:?}");
+    }
+
+    #[test]
+    fn rail_profile_meshes_at_10_mm() {
+        let outline = crate::track::rail_profile::RailProfile::uic54()
+            .outline()
+            .unwrap();
+        let mesh = mesh_outline(
+            &outline,
+            &MeshOptions {
+                max_element_size: 0.01,
+                min_angle_deg: 25.0,
+            },
+        )
+        .unwrap();
+        mesh.check(0.5).unwrap();
+        let area = outline.properties().area;
+        assert!(
+            (mesh.area() / area - 1.0).abs() < 1e-5,
+            "{} vs {area}",
+            mesh.area()
+        );
+        assert!(mesh.quality().max_edge <= 0.01 * 1.0001);
+    }
+
+    #[test]
+    fn gauss_rule_integrates_degree_4_exactly() {
+        // int over the reference triangle of xi^a eta^b = a! b! / (a + b + 2)!.
+        let factorial = |n: u32| (1..=n).product::<u32>() as f64;
+        for (a, b) in [(0, 0), (1, 0), (2, 1), (4, 0), (2, 2), (0, 3)] {
+            let rule: f64 = TRIANGLE_GAUSS_6
+                .iter()
+                .map(|&(x, y, w)| w * x.powi(a) * y.powi(b))
+                .sum();
+            let exact = factorial(a as u32) * factorial(b as u32) / factorial((a + b + 2) as u32);
+            assert!((rule - exact).abs() < 1e-12, "{a} {b}: {rule} vs {exact}");
+        }
+    }
+
+    #[test]
+    fn bad_options_are_errors() {
+        let o = Outline::parse("0 0\n1 0\n1 1\n").unwrap();
+        for (h, angle) in [(0.0, 20.0), (f64::NAN, 20.0), (0.1, 40.0), (1e-6, 20.0)] {
+            assert!(
+                mesh_outline(
+                    &o,
+                    &MeshOptions {
+                        max_element_size: h,
+                        min_angle_deg: angle
+                    }
+                )
+                .is_err()
+            );
+        }
+    }
+}
