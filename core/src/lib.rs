@@ -11,6 +11,7 @@
 //! distributed machinery is built and tested; the physics plugs in behind the same trait.
 
 pub mod analytic;
+pub mod axisymmetric;
 pub mod evaluation;
 pub mod genome;
 pub mod geometry;

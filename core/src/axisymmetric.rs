@@ -1,0 +1,312 @@
+//! Axisymmetric solid elements with a circumferential Fourier harmonic (thesis 3.5.2.2,
+//! Eq. 3.4-3.9: the SOLID273-type "general axisymmetric" element): 6-node triangles in the
+//! (axial, radial) section plane, three displacements per node.
+//!
+//! For harmonic n the displacement field is
+//! u_r = U_r(r, z) cos(n theta), u_theta = U_theta(r, z) sin(n theta),
+//! u_z = U_z(r, z) cos(n theta), and the strains (engineering shear)
+//!
+//! ```text
+//! e_r  = U_r,r                 e_z  = U_z,z                 e_t = (U_r + n U_t) / r
+//! g_rz = U_r,z + U_z,r         g_rt = U_t,r - (U_t + n U_r) / r
+//! g_zt = U_t,z - n U_z / r
+//! ```
+//!
+//! times cos or sin. Integrating over theta gives a factor 2 pi for n = 0 and pi for
+//! n >= 1 (then each mode exists twice, with cos and sin exchanged). The n = 0 matrices
+//! contain both the axisymmetric (U_r, U_z) and the torsional (U_theta) motions, which
+//! decouple. Node coordinates follow the outline convention: `[axial z, radial r]`.
+//! Degrees of freedom are numbered `3 node + {0: U_r, 1: U_theta, 2: U_z}`.
+
+use crate::mesh::{Mesh, TRIANGLE_GAUSS_6, shape_functions};
+use std::f64::consts::PI;
+
+/// Isotropic linear-elastic material.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    pub youngs_modulus: f64,
+    pub poisson_ratio: f64,
+    pub density: f64,
+}
+
+impl Material {
+    /// The thesis's steel: E = 2.1e11 Pa, nu = 0.3, rho = 7850 kg/m^3 (4.2).
+    pub fn steel() -> Self {
+        Self {
+            youngs_modulus: 2.1e11,
+            poisson_ratio: 0.3,
+            density: 7850.0,
+        }
+    }
+
+    /// Elasticity matrix for (e_r, e_z, e_t, g_rz, g_rt, g_zt).
+    pub fn elasticity(&self) -> [[f64; 6]; 6] {
+        let (e, nu) = (self.youngs_modulus, self.poisson_ratio);
+        let lambda = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+        let mu = e / (2.0 * (1.0 + nu));
+        let mut d = [[0.0; 6]; 6];
+        for i in 0..3 {
+            for j in 0..3 {
+                d[i][j] = if i == j { lambda + 2.0 * mu } else { lambda };
+            }
+            d[3 + i][3 + i] = mu;
+        }
+        d
+    }
+}
+
+/// Circumferential integral of cos^2 (or sin^2) for harmonic n.
+pub fn circumferential_factor(harmonic: u32) -> f64 {
+    if harmonic == 0 { 2.0 * PI } else { PI }
+}
+
+/// Stiffness and consistent mass (18 x 18, row-major) of element `e` for harmonic `n`.
+pub fn element_matrices(
+    mesh: &Mesh,
+    e: usize,
+    material: &Material,
+    harmonic: u32,
+) -> ([[f64; 18]; 18], [[f64; 18]; 18]) {
+    let el = &mesh.elements[e];
+    let d = material.elasticity();
+    let n = f64::from(harmonic);
+    let factor = circumferential_factor(harmonic);
+    let mut k = [[0.0; 18]; 18];
+    let mut m = [[0.0; 18]; 18];
+    for &(xi, eta, weight) in &TRIANGLE_GAUSS_6 {
+        let (shape, dref) = shape_functions(xi, eta);
+        // Jacobian of (z, r) with respect to (xi, eta).
+        let (mut z_xi, mut z_eta, mut r_xi, mut r_eta, mut r) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for a in 0..6 {
+            let [z, rr] = mesh.nodes[el[a]];
+            z_xi += dref[0][a] * z;
+            z_eta += dref[1][a] * z;
+            r_xi += dref[0][a] * rr;
+            r_eta += dref[1][a] * rr;
+            r += shape[a] * rr;
+        }
+        let det = z_xi * r_eta - z_eta * r_xi;
+        // Derivatives with respect to z and r.
+        let mut dz = [0.0; 6];
+        let mut dr = [0.0; 6];
+        for a in 0..6 {
+            dz[a] = (r_eta * dref[0][a] - r_xi * dref[1][a]) / det;
+            dr[a] = (-z_eta * dref[0][a] + z_xi * dref[1][a]) / det;
+        }
+        let w = weight * det.abs() * r * factor;
+        // B: 6 strains x 18 dofs.
+        let mut b = [[0.0; 18]; 6];
+        for a in 0..6 {
+            let (ur, ut, uz) = (3 * a, 3 * a + 1, 3 * a + 2);
+            let nr = shape[a] / r;
+            b[0][ur] = dr[a];
+            b[1][uz] = dz[a];
+            b[2][ur] = nr;
+            b[2][ut] = n * nr;
+            b[3][ur] = dz[a];
+            b[3][uz] = dr[a];
+            b[4][ut] = dr[a] - nr;
+            b[4][ur] = -n * nr;
+            b[5][ut] = dz[a];
+            b[5][uz] = -n * nr;
+        }
+        let mut db = [[0.0; 18]; 6];
+        for i in 0..6 {
+            for j in 0..18 {
+                db[i][j] = (0..6).map(|q| d[i][q] * b[q][j]).sum();
+            }
+        }
+        for i in 0..18 {
+            for j in 0..18 {
+                k[i][j] += w * (0..6).map(|q| b[q][i] * db[q][j]).sum::<f64>();
+            }
+        }
+        for a in 0..6 {
+            for c in 0..6 {
+                let mass = w * material.density * shape[a] * shape[c];
+                for dof in 0..3 {
+                    m[3 * a + dof][3 * c + dof] += mass;
+                }
+            }
+        }
+    }
+    (k, m)
+}
+
+/// Global stiffness and mass as (row, column, value) triplets (duplicates to be summed).
+pub fn assemble_triplets(
+    mesh: &Mesh,
+    material: &Material,
+    harmonic: u32,
+) -> (Vec<(usize, usize, f64)>, Vec<(usize, usize, f64)>) {
+    let mut k_triplets = Vec::with_capacity(mesh.elements.len() * 324);
+    let mut m_triplets = Vec::with_capacity(mesh.elements.len() * 324);
+    for e in 0..mesh.elements.len() {
+        let (k, m) = element_matrices(mesh, e, material, harmonic);
+        let dofs: Vec<usize> = mesh.elements[e]
+            .iter()
+            .flat_map(|&node| (0..3).map(move |d| 3 * node + d))
+            .collect();
+        for i in 0..18 {
+            for j in 0..18 {
+                if k[i][j] != 0.0 {
+                    k_triplets.push((dofs[i], dofs[j], k[i][j]));
+                }
+                if m[i][j] != 0.0 {
+                    m_triplets.push((dofs[i], dofs[j], m[i][j]));
+                }
+            }
+        }
+    }
+    (k_triplets, m_triplets)
+}
+
+/// Natural frequencies [Hz] of harmonic `harmonic` with the given degrees of freedom held,
+/// by a dense generalized eigen-solution (Cholesky of M, symmetric eigenvalues): the
+/// reference solver for small meshes and tests, ascending.
+pub fn dense_frequencies(
+    mesh: &Mesh,
+    material: &Material,
+    harmonic: u32,
+    fixed: &[bool],
+) -> Vec<f64> {
+    use nalgebra::DMatrix;
+    let total = 3 * mesh.nodes.len();
+    let free: Vec<usize> = (0..total).filter(|&d| !fixed[d]).collect();
+    let mut position = vec![usize::MAX; total];
+    for (i, &d) in free.iter().enumerate() {
+        position[d] = i;
+    }
+    let (kt, mt) = assemble_triplets(mesh, material, harmonic);
+    let size = free.len();
+    let mut k = DMatrix::<f64>::zeros(size, size);
+    let mut m = DMatrix::<f64>::zeros(size, size);
+    for (triplets, target) in [(&kt, &mut k), (&mt, &mut m)] {
+        for &(i, j, v) in triplets {
+            let (pi, pj) = (position[i], position[j]);
+            if pi != usize::MAX && pj != usize::MAX {
+                target[(pi, pj)] += v;
+            }
+        }
+    }
+    // Harmonic n >= 1 at r > 0 leaves no zero-mass dof; M is positive definite.
+    let l = m
+        .cholesky()
+        .expect("the consistent mass matrix is positive definite")
+        .l();
+    let l_inv = l.clone().try_inverse().expect("invertible Cholesky factor");
+    let c = &l_inv * k * l_inv.transpose();
+    let c = 0.5 * (&c + c.transpose());
+    let mut eigen: Vec<f64> = c.symmetric_eigenvalues().iter().copied().collect();
+    eigen.sort_by(f64::total_cmp);
+    eigen
+        .into_iter()
+        .map(|lambda| lambda.max(0.0).sqrt() / (2.0 * PI))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Outline;
+    use crate::mesh::{MeshOptions, mesh_outline};
+
+    fn rectangle_mesh(z0: f64, z1: f64, r0: f64, r1: f64, h: f64) -> Mesh {
+        let outline =
+            Outline::parse(&format!("{z0} {r0}\n{z1} {r0}\n{z1} {r1}\n{z0} {r1}\n")).unwrap();
+        mesh_outline(
+            &outline,
+            &MeshOptions {
+                max_element_size: h,
+                min_angle_deg: 25.0,
+            },
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn mass_and_volume_are_exact() {
+        // Hollow cylinder: volume pi (r1^2 - r0^2) L, for n = 0 the mass matrix sums to
+        // 3 rho V (one rigid translation per direction).
+        let (r0, r1, len) = (0.1, 0.3, 0.05);
+        let mesh = rectangle_mesh(0.0, len, r0, r1, 0.02);
+        let material = Material::steel();
+        let (_, mt) = assemble_triplets(&mesh, &material, 0);
+        let total: f64 = mt.iter().map(|t| t.2).sum();
+        let volume = PI * (r1 * r1 - r0 * r0) * len;
+        assert!((total / (3.0 * material.density * volume) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn free_ring_has_rigid_body_modes_at_zero_frequency() {
+        let mesh = rectangle_mesh(0.0, 0.04, 0.2, 0.23, 0.01);
+        let free = vec![false; 3 * mesh.nodes.len()];
+        let material = Material::steel();
+        // n = 0: axial translation and rotation about the axis; n = 1: lateral
+        // translation and rotation about a diameter. Flexible modes are above 100 Hz.
+        for n in [0, 1] {
+            let f = dense_frequencies(&mesh, &material, n, &free);
+            assert!(
+                f[0] < 1e-3 * f[2] && f[1] < 1e-3 * f[2],
+                "n = {n}: {:?}",
+                &f[..3]
+            );
+            assert!(f[2] > 100.0, "n = {n}: {:?}", &f[..3]);
+        }
+        let f = dense_frequencies(&mesh, &material, 2, &free);
+        assert!(f[0] > 10.0, "no rigid mode for n = 2: {:?}", &f[..2]);
+    }
+
+    #[test]
+    fn thin_ring_in_plane_flexure_matches_the_closed_form() {
+        // Ring of mean radius R, radial thickness t, axial width 4 t (so out-of-plane modes
+        // lie higher): omega_n = sqrt(E I / (rho A R^4)) n (n^2 - 1) / sqrt(n^2 + 1),
+        // I = w t^3 / 12 (Blevins, ring in-plane flexure).
+        let (radius, t, w) = (0.5, 0.01, 0.04);
+        let mesh = rectangle_mesh(0.0, w, radius - t / 2.0, radius + t / 2.0, 0.005);
+        let material = Material::steel();
+        let free = vec![false; 3 * mesh.nodes.len()];
+        let i = w * t.powi(3) / 12.0;
+        let area = w * t;
+        for n in [2u32, 3, 4] {
+            let nf = f64::from(n);
+            let exact = (material.youngs_modulus * i / (material.density * area * radius.powi(4)))
+                .sqrt()
+                * nf
+                * (nf * nf - 1.0)
+                / (nf * nf + 1.0).sqrt()
+                / (2.0 * PI);
+            let f = dense_frequencies(&mesh, &material, n, &free);
+            let error = f[0] / exact - 1.0;
+            assert!(error.abs() < 0.01, "n = {n}: {} Hz vs {exact} Hz", f[0]);
+        }
+    }
+
+    #[test]
+    fn clamped_free_annular_plate_matches_blevins() {
+        // b/a = 0.5, nu = 0.3; lambda^2 = omega a^2 sqrt(rho h / D) from the reference table.
+        let table = [(0u32, 13.0), (1, 13.3), (2, 14.7), (3, 18.5)];
+        let (a, b, thickness) = (0.5, 0.25, 0.01);
+        let mesh = rectangle_mesh(0.0, thickness, b, a, thickness);
+        let material = Material::steel();
+        let fixed: Vec<bool> = (0..3 * mesh.nodes.len())
+            .map(|dof| (mesh.nodes[dof / 3][1] - b).abs() < 1e-12)
+            .collect();
+        let d = material.youngs_modulus * thickness.powi(3)
+            / (12.0 * (1.0 - material.poisson_ratio.powi(2)));
+        let to_hz = |lambda2: f64| {
+            lambda2 / (a * a) * (d / (material.density * thickness)).sqrt() / (2.0 * PI)
+        };
+        for (n, lambda2) in table {
+            let f = dense_frequencies(&mesh, &material, n, &fixed);
+            let exact = to_hz(lambda2);
+            let error = f[0] / exact - 1.0;
+            assert!(
+                error.abs() < 0.01,
+                "n = {n}: {} Hz vs {exact} Hz ({error:+.4})",
+                f[0]
+            );
+        }
+    }
+}
