@@ -46,11 +46,13 @@ impl Material {
         let lambda = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
         let mu = e / (2.0 * (1.0 + nu));
         let mut d = [[0.0; 6]; 6];
-        for i in 0..3 {
-            for j in 0..3 {
-                d[i][j] = if i == j { lambda + 2.0 * mu } else { lambda };
+        for (i, row) in d.iter_mut().enumerate() {
+            if i < 3 {
+                row[..3].fill(lambda);
+                row[i] = lambda + 2.0 * mu;
+            } else {
+                row[i] = mu;
             }
-            d[3 + i][3 + i] = mu;
         }
         d
     }
@@ -134,12 +136,11 @@ pub fn element_matrices(
     (k, m)
 }
 
-/// Global stiffness and mass as (row, column, value) triplets (duplicates to be summed).
-pub fn assemble_triplets(
-    mesh: &Mesh,
-    material: &Material,
-    harmonic: u32,
-) -> (Vec<(usize, usize, f64)>, Vec<(usize, usize, f64)>) {
+/// Sparse matrix entries (row, column, value); duplicates are to be summed.
+pub type Triplets = Vec<(usize, usize, f64)>;
+
+/// Global stiffness and mass as triplets.
+pub fn assemble_triplets(mesh: &Mesh, material: &Material, harmonic: u32) -> (Triplets, Triplets) {
     let mut k_triplets = Vec::with_capacity(mesh.elements.len() * 324);
     let mut m_triplets = Vec::with_capacity(mesh.elements.len() * 324);
     for e in 0..mesh.elements.len() {
