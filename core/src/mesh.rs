@@ -176,14 +176,7 @@ impl Mesh {
                 min_angle = min_angle.min(cos.clamp(-1.0, 1.0).acos().to_degrees());
                 max_edge = max_edge.max(u[0].hypot(u[1]));
             }
-            let straight = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
-                - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
-            let samples = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]
-                .into_iter()
-                .chain(TRIANGLE_GAUSS_6.iter().map(|&(x, y, _)| (x, y)));
-            for (xi, eta) in samples {
-                min_ratio = min_ratio.min(self.jacobian(e, xi, eta) / straight);
-            }
+            min_ratio = min_ratio.min(self.jacobian_ratio(e));
         }
         MeshQuality {
             elements: self.elements.len(),
@@ -194,21 +187,28 @@ impl Mesh {
         }
     }
 
+    /// Smallest ratio, at the corners and Gauss points of element `e`, of the Jacobian
+    /// determinant to that of the straight-sided triangle (NaN or negative when inverted).
+    pub fn jacobian_ratio(&self, e: usize) -> f64 {
+        let el = &self.elements[e];
+        let [a, b, c] = [el[0], el[1], el[2]].map(|i| self.nodes[i]);
+        let straight = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+        if straight <= 0.0 {
+            return f64::NAN;
+        }
+        [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]
+            .into_iter()
+            .chain(TRIANGLE_GAUSS_6.iter().map(|&(x, y, _)| (x, y)))
+            .map(|(xi, eta)| self.jacobian(e, xi, eta) / straight)
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Fails on the first element whose Jacobian ratio is below `min_ratio`.
     pub fn check(&self, min_ratio: f64) -> Result<(), MeshError> {
         for e in 0..self.elements.len() {
-            let el = &self.elements[e];
-            let p: Vec<[f64; 2]> = (0..3).map(|k| self.nodes[el[k]]).collect();
-            let straight = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
-                - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
-            for (xi, eta) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]
-                .into_iter()
-                .chain(TRIANGLE_GAUSS_6.iter().map(|&(x, y, _)| (x, y)))
-            {
-                let ratio = self.jacobian(e, xi, eta) / straight;
-                if ratio.is_nan() || ratio < min_ratio || straight <= 0.0 {
-                    return Err(MeshError::BadElement { element: e, ratio });
-                }
+            let ratio = self.jacobian_ratio(e);
+            if ratio.is_nan() || ratio < min_ratio {
+                return Err(MeshError::BadElement { element: e, ratio });
             }
         }
         Ok(())

@@ -245,29 +245,26 @@ pub fn sections_svg(title: &str, sections: &[(&str, Vec<(f64, f64)>)]) -> String
         escape(title)
     );
     let step = 0.01;
-    let mut g = (x0 / step).floor() * step;
-    while g <= x1 + 1e-12 {
+    let grid_line = |svg: &mut String, (a, b): (f64, f64), (c, d): (f64, f64)| {
         let _ = writeln!(
             svg,
             "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"#eee\"/>",
-            fx(g),
-            fy(y0),
-            fx(g),
-            fy(y1)
+            fx(a),
+            fy(b),
+            fx(c),
+            fy(d)
         );
-        g += step;
+    };
+    let grid = |lo: f64, hi: f64| {
+        let first = (lo / step).floor() as i64;
+        let last = ((hi + 1e-12) / step).floor() as i64;
+        (first..=last).map(|k| k as f64 * step)
+    };
+    for g in grid(x0, x1) {
+        grid_line(&mut svg, (g, y0), (g, y1));
     }
-    let mut g = (y0 / step).floor() * step;
-    while g <= y1 + 1e-12 {
-        let _ = writeln!(
-            svg,
-            "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"#eee\"/>",
-            fx(x0),
-            fy(g),
-            fx(x1),
-            fy(g)
-        );
-        g += step;
+    for g in grid(y0, y1) {
+        grid_line(&mut svg, (x0, g), (x1, g));
     }
     for (k, (name, polygon)) in sections.iter().enumerate() {
         let colour = COLOURS[k % COLOURS.len()];

@@ -76,6 +76,26 @@ async fn wait_for_master(session: &zenoh::Session, keys: &RunKeys) {
         .unwrap();
 }
 
+/// A hand-made worker's presence on the run: its job subscription and its token, made
+/// once the master is visible.
+async fn fake_worker(
+    session: &zenoh::Session,
+    keys: &RunKeys,
+    me: &str,
+) -> (
+    zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    zenoh::liveliness::LivelinessToken,
+) {
+    wait_for_master(session, keys).await;
+    let jobs = session.declare_subscriber(keys.jobs(me)).await.unwrap();
+    let token = session
+        .liveliness()
+        .declare_token(keys.worker_token(me))
+        .await
+        .unwrap();
+    (jobs, token)
+}
+
 /// Fails instead of hanging.
 async fn within<T>(future: impl std::future::Future<Output = T>) -> T {
     tokio::time::timeout(Duration::from_secs(60), future)
@@ -195,16 +215,7 @@ async fn duplicates_stale_results_and_rejections_are_handled_by_job_id() {
     // A hand-made worker that answers every job twice, adds a result for an unknown job and
     // one for a wrong genome, and rejects each job the first time it sees it.
     let me = "fake-worker";
-    let jobs_sub = fake_session
-        .declare_subscriber(keys.jobs(me))
-        .await
-        .unwrap();
-    let _token = fake_session
-        .liveliness()
-        .declare_token(keys.worker_token(me))
-        .await
-        .unwrap();
-    wait_for_master(&fake_session, &keys).await;
+    let (jobs_sub, _token) = fake_worker(&fake_session, &keys, me).await;
     let put = |key: String, bytes: Vec<u8>| {
         let s = fake_session.clone();
         async move {
@@ -310,17 +321,8 @@ async fn a_job_no_worker_finishes_is_abandoned_after_max_attempts() {
         .unwrap();
     let hash = dispatcher.publish_config(&config());
     // A worker that takes jobs and never answers.
-    wait_for_master(&fake_session, &keys).await;
     let me = "silent-worker";
-    let _sub = fake_session
-        .declare_subscriber(keys.jobs(me))
-        .await
-        .unwrap();
-    let _token = fake_session
-        .liveliness()
-        .declare_token(keys.worker_token(me))
-        .await
-        .unwrap();
+    let (_jobs, _token) = fake_worker(&fake_session, &keys, me).await;
     fake_session
         .put(
             keys.credit(me),
