@@ -304,7 +304,12 @@ impl Optimisation {
                         .cloned()
                         .zip(objectives.iter().copied())
                         .collect(),
-                    diagnostics: diagnostics.clone(),
+                    // JSON cannot hold NaN or infinity; the full record is in the log.
+                    diagnostics: diagnostics
+                        .iter()
+                        .filter(|(_, v)| v.is_finite())
+                        .cloned()
+                        .collect(),
                 });
             }
         }

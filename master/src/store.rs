@@ -427,10 +427,15 @@ fn parse_record(
         .collect::<Result<_>>()?;
     let tail = genes_at + n_genes;
     let reason = field(tail + 5).to_string();
+    // JSON has no NaN or infinity: they were written as null and come back as NaN.
     let diagnostics: Vec<(String, f64)> = if field(tail + 6).is_empty() {
         Vec::new()
     } else {
-        serde_json::from_str(field(tail + 6)).context("diagnostics")?
+        let raw: Vec<(String, Option<f64>)> =
+            serde_json::from_str(field(tail + 6)).context("diagnostics")?;
+        raw.into_iter()
+            .map(|(name, value)| (name, value.unwrap_or(f64::NAN)))
+            .collect()
     };
     let outcome = match status {
         "feasible" => Outcome::Feasible {
@@ -573,6 +578,31 @@ mod tests {
         assert_eq!(store.load_evaluations().unwrap(), records);
         store.append_evaluation(&records[0]).unwrap();
         assert_eq!(store.load_evaluations().unwrap().len(), 4);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn non_finite_diagnostics_survive_the_round_trip_as_nan() {
+        let dir = temp_dir("nan");
+        let config = RunConfig::embedded_default();
+        let mut store = RunStore::create(&dir, &config, meta(&config)).unwrap();
+        store
+            .append_evaluation(&record(
+                0,
+                Outcome::Feasible {
+                    objectives: vec![1.0, 2.0],
+                    diagnostics: vec![("undefined".into(), f64::NAN), ("one".into(), 1.0)],
+                },
+            ))
+            .unwrap();
+        let back = store.load_evaluations().unwrap();
+        match &back[0].outcome {
+            Outcome::Feasible { diagnostics, .. } => {
+                assert!(diagnostics[0].1.is_nan());
+                assert_eq!(diagnostics[1].1, 1.0);
+            }
+            other => panic!("{other:?}"),
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
