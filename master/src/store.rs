@@ -218,10 +218,6 @@ impl RunStore {
         ))
     }
 
-    pub fn dir(&self) -> &Path {
-        &self.dir
-    }
-
     pub fn meta(&self) -> &RunMeta {
         &self.meta
     }

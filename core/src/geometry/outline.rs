@@ -259,10 +259,6 @@ impl Outline {
         text
     }
 
-    pub fn vertices(&self) -> &[Vertex] {
-        &self.vertices
-    }
-
     fn reversed(&self) -> Self {
         let n = self.vertices.len();
         // Reversing the direction moves each arc to the edge's other end and flips its turn.
