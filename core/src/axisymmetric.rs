@@ -286,7 +286,8 @@ mod tests {
 
     #[test]
     fn clamped_free_annular_plate_matches_blevins() {
-        // b/a = 0.5, nu = 0.3; lambda^2 = omega a^2 sqrt(rho h / D) from the reference table.
+        // b/a = 0.5, nu = 0.3; lambda^2 = omega a^2 sqrt(rho h / D) as tabulated by Blevins,
+        // Formulas for Natural Frequency and Mode Shape (1979).
         let table = [(0u32, 13.0), (1, 13.3), (2, 14.7), (3, 18.5)];
         let (a, b, thickness) = (0.5, 0.25, 0.01);
         let mesh = rectangle_mesh(0.0, thickness, b, a, thickness);

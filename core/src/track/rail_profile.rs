@@ -1,6 +1,7 @@
 //! Parametric rail cross-sections (thesis 2.4.3, 4.5): head, web and foot as a filleted
 //! polygon. The UIC54 dimensions that catalogues give (height 159 mm, head width 70 mm,
-//! web 16 mm, foot 140 mm; EN 13674-1 / the values in `reference/rail_sections.csv`) are
+//! web 16 mm, foot 140 mm; EN 13674-1 designation 54E1/UIC54, catalogue section area
+//! 69.34 cm^2, I_x 2346 cm^4, I_y 417.5 cm^4, centroid 75.0 mm above the foot) are
 //! fixed; the head depth, the foot edge thickness and the foot's slope, which catalogues do
 //! not list, were calibrated so that the area and both second moments match the catalogue
 //! values (to 1e-3, see the tests; the head's fishing surface is fixed at 1:4). The
