@@ -12,6 +12,7 @@
 
 pub mod analytic;
 pub mod axisymmetric;
+pub mod contact;
 pub mod evaluation;
 pub mod genome;
 pub mod geometry;
