@@ -18,7 +18,7 @@
 //! decouple. Node coordinates follow the outline convention: `[axial z, radial r]`.
 //! Degrees of freedom are numbered `3 node + {0: U_r, 1: U_theta, 2: U_z}`.
 
-use crate::mesh::{Mesh, TRIANGLE_GAUSS_6, shape_functions};
+use crate::mesh::{Mesh, TRIANGLE_GAUSS_6};
 use std::f64::consts::PI;
 
 /// Isotropic linear-elastic material.
@@ -70,32 +70,16 @@ pub fn element_matrices(
     material: &Material,
     harmonic: u32,
 ) -> ([[f64; 18]; 18], [[f64; 18]; 18]) {
-    let el = &mesh.elements[e];
     let d = material.elasticity();
     let n = f64::from(harmonic);
     let factor = circumferential_factor(harmonic);
     let mut k = [[0.0; 18]; 18];
     let mut m = [[0.0; 18]; 18];
     for &(xi, eta, weight) in &TRIANGLE_GAUSS_6 {
-        let (shape, dref) = shape_functions(xi, eta);
-        // Jacobian of (z, r) with respect to (xi, eta).
-        let (mut z_xi, mut z_eta, mut r_xi, mut r_eta, mut r) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for a in 0..6 {
-            let [z, rr] = mesh.nodes[el[a]];
-            z_xi += dref[0][a] * z;
-            z_eta += dref[1][a] * z;
-            r_xi += dref[0][a] * rr;
-            r_eta += dref[1][a] * rr;
-            r += shape[a] * rr;
-        }
-        let det = z_xi * r_eta - z_eta * r_xi;
-        // Derivatives with respect to z and r.
-        let mut dz = [0.0; 6];
-        let mut dr = [0.0; 6];
-        for a in 0..6 {
-            dz[a] = (r_eta * dref[0][a] - r_xi * dref[1][a]) / det;
-            dr[a] = (-z_eta * dref[0][a] + z_xi * dref[1][a]) / det;
-        }
+        // Node coordinates are [z, r]: the first derivative is d/dz, the second d/dr.
+        let mapped = mesh.map_point(e, xi, eta);
+        let (shape, dz, dr) = (mapped.shape, mapped.d_first, mapped.d_second);
+        let (r, det) = (mapped.point[1], mapped.jacobian);
         let w = weight * det.abs() * r * factor;
         // B: 6 strains x 18 dofs.
         let mut b = [[0.0; 18]; 6];

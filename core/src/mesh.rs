@@ -135,20 +135,55 @@ pub const TRIANGLE_GAUSS_6: [(f64, f64, f64); 6] = [
     ),
 ];
 
+/// The isoparametric map of one element at one reference point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MappedPoint {
+    /// Shape function values.
+    pub shape: [f64; 6],
+    /// Shape function derivatives with respect to the first and second node coordinate.
+    pub d_first: [f64; 6],
+    pub d_second: [f64; 6],
+    /// The mapped point (node coordinates interpolated).
+    pub point: [f64; 2],
+    /// Jacobian determinant of the map.
+    pub jacobian: f64,
+}
+
 impl Mesh {
-    /// Jacobian determinant of element `e` at (xi, eta).
-    pub fn jacobian(&self, e: usize, xi: f64, eta: f64) -> f64 {
-        let (_, d) = shape_functions(xi, eta);
+    /// The isoparametric map of element `e` at (xi, eta).
+    pub fn map_point(&self, e: usize, xi: f64, eta: f64) -> MappedPoint {
+        let (shape, d) = shape_functions(xi, eta);
         let el = &self.elements[e];
-        let (mut a, mut b, mut c, mut dd) = (0.0, 0.0, 0.0, 0.0);
+        let (mut x_xi, mut y_xi, mut x_eta, mut y_eta) = (0.0, 0.0, 0.0, 0.0);
+        let mut point = [0.0; 2];
         for k in 0..6 {
             let [x, y] = self.nodes[el[k]];
-            a += d[0][k] * x;
-            b += d[0][k] * y;
-            c += d[1][k] * x;
-            dd += d[1][k] * y;
+            x_xi += d[0][k] * x;
+            y_xi += d[0][k] * y;
+            x_eta += d[1][k] * x;
+            y_eta += d[1][k] * y;
+            point[0] += shape[k] * x;
+            point[1] += shape[k] * y;
         }
-        a * dd - b * c
+        let jacobian = x_xi * y_eta - y_xi * x_eta;
+        let mut d_first = [0.0; 6];
+        let mut d_second = [0.0; 6];
+        for k in 0..6 {
+            d_first[k] = (y_eta * d[0][k] - y_xi * d[1][k]) / jacobian;
+            d_second[k] = (-x_eta * d[0][k] + x_xi * d[1][k]) / jacobian;
+        }
+        MappedPoint {
+            shape,
+            d_first,
+            d_second,
+            point,
+            jacobian,
+        }
+    }
+
+    /// Jacobian determinant of element `e` at (xi, eta).
+    pub fn jacobian(&self, e: usize, xi: f64, eta: f64) -> f64 {
+        self.map_point(e, xi, eta).jacobian
     }
 
     /// Area of the meshed region (isoparametric integration).
