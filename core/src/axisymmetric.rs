@@ -63,6 +63,107 @@ pub fn circumferential_factor(harmonic: u32) -> f64 {
     if harmonic == 0 { 2.0 * PI } else { PI }
 }
 
+/// The harmonic-independent parts of an element's matrices. The strain-displacement
+/// matrix is linear in the harmonic, B = B0 + n B1, so for harmonic n
+/// `K_n = c_n (K0 + n K1 + n^2 K2)` and `M_n = c_n M` with `c_n` the circumferential
+/// factor: the parts are integrated once per mesh and serve every harmonic.
+#[derive(Clone, Debug)]
+pub struct ElementParts {
+    /// B0^T D B0, (B0^T D B1 + B1^T D B0), B1^T D B1 and the mass, without `c_n`.
+    pub k0: [[f64; 18]; 18],
+    pub k1: [[f64; 18]; 18],
+    pub k2: [[f64; 18]; 18],
+    pub m: [[f64; 18]; 18],
+}
+
+impl ElementParts {
+    /// Stiffness and mass of harmonic `harmonic`.
+    pub fn matrices(&self, harmonic: u32) -> ([[f64; 18]; 18], [[f64; 18]; 18]) {
+        let n = f64::from(harmonic);
+        let c = circumferential_factor(harmonic);
+        let mut k = [[0.0; 18]; 18];
+        let mut m = [[0.0; 18]; 18];
+        for i in 0..18 {
+            for j in 0..18 {
+                k[i][j] = c * (self.k0[i][j] + n * self.k1[i][j] + n * n * self.k2[i][j]);
+                m[i][j] = c * self.m[i][j];
+            }
+        }
+        (k, m)
+    }
+}
+
+/// The harmonic-independent matrices of element `e` (6-point Gauss rule).
+pub fn element_parts(mesh: &Mesh, e: usize, material: &Material) -> ElementParts {
+    let d = material.elasticity();
+    let mut parts = ElementParts {
+        k0: [[0.0; 18]; 18],
+        k1: [[0.0; 18]; 18],
+        k2: [[0.0; 18]; 18],
+        m: [[0.0; 18]; 18],
+    };
+    for &(xi, eta, weight) in &TRIANGLE_GAUSS_6 {
+        // Node coordinates are [z, r]: the first derivative is d/dz, the second d/dr.
+        let mapped = mesh.map_point(e, xi, eta);
+        let (shape, dz, dr) = (mapped.shape, mapped.d_first, mapped.d_second);
+        let (r, det) = (mapped.point[1], mapped.jacobian);
+        let w = weight * det.abs() * r;
+        // B0 (terms without n) and B1 (coefficients of n): 6 strains x 18 dofs.
+        let mut b0 = [[0.0; 18]; 6];
+        let mut b1 = [[0.0; 18]; 6];
+        for a in 0..6 {
+            let (ur, ut, uz) = (3 * a, 3 * a + 1, 3 * a + 2);
+            let nr = shape[a] / r;
+            b0[0][ur] = dr[a];
+            b0[1][uz] = dz[a];
+            b0[2][ur] = nr;
+            b1[2][ut] = nr;
+            b0[3][ur] = dz[a];
+            b0[3][uz] = dr[a];
+            b0[4][ut] = dr[a] - nr;
+            b1[4][ur] = -nr;
+            b0[5][ut] = dz[a];
+            b1[5][uz] = -nr;
+        }
+        let product = |b: &[[f64; 18]; 6]| {
+            let mut db = [[0.0; 18]; 6];
+            for i in 0..6 {
+                for j in 0..18 {
+                    db[i][j] = (0..6).map(|q| d[i][q] * b[q][j]).sum();
+                }
+            }
+            db
+        };
+        let (db0, db1) = (product(&b0), product(&b1));
+        for i in 0..18 {
+            for j in 0..18 {
+                let mut s00 = 0.0;
+                let mut s01 = 0.0;
+                let mut s10 = 0.0;
+                let mut s11 = 0.0;
+                for q in 0..6 {
+                    s00 += b0[q][i] * db0[q][j];
+                    s01 += b0[q][i] * db1[q][j];
+                    s10 += b1[q][i] * db0[q][j];
+                    s11 += b1[q][i] * db1[q][j];
+                }
+                parts.k0[i][j] += w * s00;
+                parts.k1[i][j] += w * (s01 + s10);
+                parts.k2[i][j] += w * s11;
+            }
+        }
+        for a in 0..6 {
+            for c in 0..6 {
+                let mass = w * material.density * shape[a] * shape[c];
+                for dof in 0..3 {
+                    parts.m[3 * a + dof][3 * c + dof] += mass;
+                }
+            }
+        }
+    }
+    parts
+}
+
 /// Stiffness and consistent mass (18 x 18, row-major) of element `e` for harmonic `n`.
 pub fn element_matrices(
     mesh: &Mesh,
@@ -70,54 +171,7 @@ pub fn element_matrices(
     material: &Material,
     harmonic: u32,
 ) -> ([[f64; 18]; 18], [[f64; 18]; 18]) {
-    let d = material.elasticity();
-    let n = f64::from(harmonic);
-    let factor = circumferential_factor(harmonic);
-    let mut k = [[0.0; 18]; 18];
-    let mut m = [[0.0; 18]; 18];
-    for &(xi, eta, weight) in &TRIANGLE_GAUSS_6 {
-        // Node coordinates are [z, r]: the first derivative is d/dz, the second d/dr.
-        let mapped = mesh.map_point(e, xi, eta);
-        let (shape, dz, dr) = (mapped.shape, mapped.d_first, mapped.d_second);
-        let (r, det) = (mapped.point[1], mapped.jacobian);
-        let w = weight * det.abs() * r * factor;
-        // B: 6 strains x 18 dofs.
-        let mut b = [[0.0; 18]; 6];
-        for a in 0..6 {
-            let (ur, ut, uz) = (3 * a, 3 * a + 1, 3 * a + 2);
-            let nr = shape[a] / r;
-            b[0][ur] = dr[a];
-            b[1][uz] = dz[a];
-            b[2][ur] = nr;
-            b[2][ut] = n * nr;
-            b[3][ur] = dz[a];
-            b[3][uz] = dr[a];
-            b[4][ut] = dr[a] - nr;
-            b[4][ur] = -n * nr;
-            b[5][ut] = dz[a];
-            b[5][uz] = -n * nr;
-        }
-        let mut db = [[0.0; 18]; 6];
-        for i in 0..6 {
-            for j in 0..18 {
-                db[i][j] = (0..6).map(|q| d[i][q] * b[q][j]).sum();
-            }
-        }
-        for i in 0..18 {
-            for j in 0..18 {
-                k[i][j] += w * (0..6).map(|q| b[q][i] * db[q][j]).sum::<f64>();
-            }
-        }
-        for a in 0..6 {
-            for c in 0..6 {
-                let mass = w * material.density * shape[a] * shape[c];
-                for dof in 0..3 {
-                    m[3 * a + dof][3 * c + dof] += mass;
-                }
-            }
-        }
-    }
-    (k, m)
+    element_parts(mesh, e, material).matrices(harmonic)
 }
 
 /// Sparse matrix entries (row, column, value); duplicates are to be summed.

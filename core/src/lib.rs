@@ -20,6 +20,7 @@ pub mod mesh;
 pub mod numerics;
 pub mod problem;
 pub mod track;
+pub mod wheel;
 
 pub use evaluation::{Evaluator, Outcome};
 pub use genome::{GeneSpec, GenomeSchema};

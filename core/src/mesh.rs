@@ -238,6 +238,35 @@ impl Mesh {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// The quadratic boundary edges `[corner, mid-side, corner]`, each once, oriented as in
+    /// their element (counter-clockwise around the region).
+    pub fn boundary_edges(&self) -> Vec<[usize; 3]> {
+        let mut count: std::collections::HashMap<(usize, usize), usize> =
+            std::collections::HashMap::new();
+        let edges = |el: &[usize; 6]| {
+            [
+                [el[0], el[3], el[1]],
+                [el[1], el[4], el[2]],
+                [el[2], el[5], el[0]],
+            ]
+        };
+        for el in &self.elements {
+            for [a, _, b] in edges(el) {
+                *count.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+            }
+        }
+        let mut boundary = Vec::new();
+        for el in &self.elements {
+            for edge in edges(el) {
+                let [a, _, b] = edge;
+                if count[&(a.min(b), a.max(b))] == 1 {
+                    boundary.push(edge);
+                }
+            }
+        }
+        boundary
+    }
+
     /// Fails on the first element whose Jacobian ratio is below `min_ratio`.
     pub fn check(&self, min_ratio: f64) -> Result<(), MeshError> {
         for e in 0..self.elements.len() {
@@ -297,27 +326,78 @@ pub fn mesh_outline(outline: &Outline, options: &MeshOptions) -> Result<Mesh, Me
             message: "gives more than a few million elements for this outline",
         });
     }
-    let mut area_limit = 0.25 * 3f64.sqrt() * h * h;
-    for _attempt in 0..8 {
-        let triangles = triangulate(&points, area_limit, options.min_angle_deg, budget)?;
-        let longest = triangles
-            .iter()
-            .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
-            .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
-            .fold(0.0, f64::max);
-        if longest <= 1.0001 * h {
-            return Ok(build(&triangles, &points, &circles, h));
-        }
-        area_limit *= 0.7;
-    }
-    Err(MeshError::Triangulation(format!(
-        "could not bring every edge below {h} m"
-    )))
+    // Interior seeds on an equilateral lattice of spacing 0.99 h, kept half a spacing away
+    // from the boundary: the interior becomes near-equilateral elements of about the
+    // requested size, and the refinement only works near the boundary.
+    let seeds = lattice_seeds(&points, 0.99 * h);
+    let area_limit = 0.25 * 3f64.sqrt() * h * h;
+    let triangles = triangulate(
+        &points,
+        &seeds,
+        area_limit,
+        h,
+        options.min_angle_deg,
+        budget,
+    )?;
+    Ok(build(&triangles, &points, &circles, h))
 }
 
+/// Points of an equilateral lattice of spacing `spacing` inside the polygon `points`, at
+/// least half a spacing from its edges.
+fn lattice_seeds(points: &[(f64, f64)], spacing: f64) -> Vec<(f64, f64)> {
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, y) in points {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    let row = 0.5 * 3f64.sqrt() * spacing;
+    let rows = ((y1 - y0) / row).ceil() as usize + 1;
+    let columns = ((x1 - x0) / spacing).ceil() as usize + 2;
+    let mut seeds = Vec::new();
+    for k in 0..rows {
+        let y = y0 + row * k as f64;
+        let offset = if k % 2 == 1 { 0.5 * spacing } else { 0.0 };
+        for j in 0..columns {
+            let x = x0 + offset + spacing * j as f64;
+            if inside_polygon((x, y), points) && nearest_piece((x, y), points).1 >= 0.5 * spacing {
+                seeds.push((x, y));
+            }
+        }
+    }
+    seeds
+}
+
+/// Even-odd point-in-polygon test.
+fn inside_polygon(p: (f64, f64), points: &[(f64, f64)]) -> bool {
+    let n = points.len();
+    let mut inside = false;
+    for i in 0..n {
+        let (a, b) = (points[i], points[(i + 1) % n]);
+        if (a.1 > p.1) != (b.1 > p.1) {
+            let x = a.0 + (p.1 - a.1) * (b.0 - a.0) / (b.1 - a.1);
+            if x > p.0 {
+                inside = !inside;
+            }
+        }
+    }
+    inside
+}
+
+/// Constrained Delaunay triangulation of the polygon with the seeds, refined for the
+/// angle and area limits; interior edges longer than `max_edge` get their midpoints
+/// inserted until none is left.
 fn triangulate(
     points: &[(f64, f64)],
+    seeds: &[(f64, f64)],
     area_limit: f64,
+    max_edge: f64,
     min_angle_deg: f64,
     budget: usize,
 ) -> Result<Vec<[[f64; 2]; 3]>, MeshError> {
@@ -325,27 +405,57 @@ fn triangulate(
         let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
         cdt.add_constraint_edges(points.iter().map(|&(x, y)| Point2::new(x, y)), true)
             .map_err(|e| MeshError::Triangulation(format!("{e:?}")))?;
-        let result = cdt.refine(
-            RefinementParameters::<f64>::new()
-                .with_max_allowed_area(area_limit)
-                .with_angle_limit(AngleLimit::from_deg(min_angle_deg))
-                .exclude_outer_faces(true)
-                .with_max_additional_vertices(budget),
-        );
-        if !result.refinement_complete {
-            return Err(MeshError::Incomplete(budget));
+        for &(x, y) in seeds {
+            cdt.insert(Point2::new(x, y))
+                .map_err(|e| MeshError::Triangulation(format!("{e:?}")))?;
         }
-        let excluded: std::collections::HashSet<_> = result.excluded_faces.into_iter().collect();
-        Ok(cdt
-            .inner_faces()
-            .filter(|f| !excluded.contains(&f.fix()))
-            .map(|f| {
-                f.vertices().map(|v| {
-                    let p = v.position();
-                    [p.x, p.y]
+        for _round in 0..64 {
+            let result = cdt.refine(
+                RefinementParameters::<f64>::new()
+                    .with_max_allowed_area(area_limit)
+                    .with_angle_limit(AngleLimit::from_deg(min_angle_deg))
+                    .exclude_outer_faces(true)
+                    .with_max_additional_vertices(budget),
+            );
+            if !result.refinement_complete {
+                return Err(MeshError::Incomplete(budget));
+            }
+            let excluded: std::collections::HashSet<_> =
+                result.excluded_faces.into_iter().collect();
+            let triangles: Vec<[[f64; 2]; 3]> = cdt
+                .inner_faces()
+                .filter(|f| !excluded.contains(&f.fix()))
+                .map(|f| {
+                    f.vertices().map(|v| {
+                        let p = v.position();
+                        [p.x, p.y]
+                    })
                 })
-            })
-            .collect())
+                .collect();
+            let mut midpoints: Vec<(u64, u64)> = triangles
+                .iter()
+                .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
+                .filter(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) > 1.0001 * max_edge)
+                .map(|(a, b)| {
+                    (
+                        (0.5 * (a[0] + b[0])).to_bits(),
+                        (0.5 * (a[1] + b[1])).to_bits(),
+                    )
+                })
+                .collect();
+            if midpoints.is_empty() {
+                return Ok(triangles);
+            }
+            midpoints.sort_unstable();
+            midpoints.dedup();
+            for (x, y) in midpoints {
+                cdt.insert(Point2::new(f64::from_bits(x), f64::from_bits(y)))
+                    .map_err(|e| MeshError::Triangulation(format!("{e:?}")))?;
+            }
+        }
+        Err(MeshError::Triangulation(format!(
+            "could not bring every edge below {max_edge} m"
+        )))
     });
     outcome.unwrap_or_else(|_| {
         Err(MeshError::Triangulation(

@@ -1,0 +1,443 @@
+//! Shift-invert Lanczos for the smallest eigenpairs of the symmetric generalized problem
+//! `K x = lambda M x` (K symmetric, M symmetric positive definite), the eigen-solver of the
+//! wheel's modal analysis (thesis 3.5.2.2; the role of the Block Lanczos extraction of
+//! ANSYS there).
+//!
+//! With a shift `sigma` below the spectrum, `K - sigma M` is positive definite and is
+//! factorized once (sparse Cholesky); the operator `(K - sigma M)^-1 M` is symmetric in
+//! the M inner product with eigenvalues `theta = 1 / (lambda - sigma)`, largest for the
+//! wanted `lambda`. The Lanczos basis is kept M-orthonormal by full
+//! re-orthogonalisation (classical Gram-Schmidt, twice), so no spurious copies appear;
+//! the Ritz pairs of the tridiagonal matrix converge when the residual estimate
+//! `|beta_j s_j|` falls below `tolerance * theta`.
+
+use nalgebra::{DMatrix, SymmetricEigen};
+use thiserror::Error;
+
+/// The shifted pencil: solves with `K - sigma M` and products with `M`.
+pub trait ShiftedPencil {
+    /// Number of unknowns.
+    fn dim(&self) -> usize;
+    /// `x <- (K - sigma M)^-1 x`.
+    fn solve(&self, x: &mut [f64]);
+    /// `y = M x`.
+    fn mass(&self, x: &[f64], y: &mut [f64]);
+}
+
+/// Options of the iteration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LanczosOptions {
+    /// Relative residual at which a Ritz pair counts as converged.
+    pub tolerance: f64,
+    /// Seed of the (deterministic) start vector.
+    pub seed: u64,
+}
+
+impl Default for LanczosOptions {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-10,
+            seed: 0x5eed,
+        }
+    }
+}
+
+/// Eigenvalues (ascending) and M-orthonormal eigenvectors.
+#[derive(Clone, Debug)]
+pub struct Eigenpairs {
+    pub values: Vec<f64>,
+    pub vectors: Vec<Vec<f64>>,
+    /// Lanczos steps taken (= solves with the shifted matrix).
+    pub steps: usize,
+}
+
+#[derive(Debug, Error, PartialEq)]
+pub enum LanczosError {
+    #[error("asked for {wanted} eigenpairs of a problem with {dim} unknowns")]
+    TooMany { wanted: usize, dim: usize },
+    #[error("Lanczos did not converge in {steps} steps ({converged} of {wanted} pairs)")]
+    NotConverged {
+        steps: usize,
+        converged: usize,
+        wanted: usize,
+    },
+    #[error("the mass matrix is not positive definite on the Krylov space")]
+    IndefiniteMass,
+}
+
+/// The `count` smallest eigenpairs of `K x = lambda M x`, given the pencil shifted by
+/// `shift` (which must lie below the smallest eigenvalue).
+pub fn smallest_eigenpairs(
+    pencil: &impl ShiftedPencil,
+    shift: f64,
+    count: usize,
+    options: &LanczosOptions,
+) -> Result<Eigenpairs, LanczosError> {
+    Lanczos::new(shift, *options).smallest(pencil, count)
+}
+
+/// A Lanczos iteration that can be resumed: asking for more eigenpairs later extends the
+/// same Krylov basis instead of starting again.
+pub struct Lanczos {
+    shift: f64,
+    options: LanczosOptions,
+    rng: SplitMix64,
+    basis: Vec<Vec<f64>>,
+    mass_basis: Vec<Vec<f64>>,
+    alpha: Vec<f64>,
+    beta: Vec<f64>,
+    /// The next basis vector and its mass product (after the first step).
+    next: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+impl Lanczos {
+    pub fn new(shift: f64, options: LanczosOptions) -> Self {
+        Self {
+            shift,
+            options,
+            rng: SplitMix64(options.seed),
+            basis: Vec::new(),
+            mass_basis: Vec::new(),
+            alpha: Vec::new(),
+            beta: Vec::new(),
+            next: None,
+        }
+    }
+
+    /// Steps taken so far (= solves with the shifted matrix).
+    pub fn steps(&self) -> usize {
+        self.alpha.len()
+    }
+
+    /// A new direction M-orthogonal to the basis, M-normalised.
+    fn fresh_direction(
+        &mut self,
+        pencil: &impl ShiftedPencil,
+    ) -> Result<(Vec<f64>, Vec<f64>), LanczosError> {
+        let n = pencil.dim();
+        let mut z = random_vector(&mut self.rng, n);
+        for _ in 0..2 {
+            for (v, mv) in self.basis.iter().zip(&self.mass_basis) {
+                let c = dot(&z, mv);
+                axpy(-c, v, &mut z);
+            }
+        }
+        let mut mz = vec![0.0; n];
+        pencil.mass(&z, &mut mz);
+        let norm = dot(&z, &mz);
+        if norm <= 0.0 {
+            return Err(LanczosError::IndefiniteMass);
+        }
+        let norm = norm.sqrt();
+        scale(&mut z, 1.0 / norm);
+        scale(&mut mz, 1.0 / norm);
+        Ok((z, mz))
+    }
+
+    /// The `count` smallest eigenpairs, continuing the iteration as far as needed.
+    pub fn smallest(
+        &mut self,
+        pencil: &impl ShiftedPencil,
+        count: usize,
+    ) -> Result<Eigenpairs, LanczosError> {
+        let n = pencil.dim();
+        if count > n {
+            return Err(LanczosError::TooMany {
+                wanted: count,
+                dim: n,
+            });
+        }
+        if count == 0 {
+            return Ok(Eigenpairs {
+                values: Vec::new(),
+                vectors: Vec::new(),
+                steps: self.steps(),
+            });
+        }
+        let max_steps = n.min(20 * count + 200);
+        let tol = self.options.tolerance;
+        let mut check_at = (count + 8).min(max_steps).max(self.steps().min(max_steps));
+        loop {
+            let (q, mq) = match self.next.take() {
+                Some(pair) => pair,
+                None if self.basis.is_empty() => self.fresh_direction(pencil)?,
+                None => {
+                    // The last step ended on an invariant subspace.
+                    self.beta.push(0.0);
+                    self.fresh_direction(pencil)?
+                }
+            };
+            // z = Op q = (K - sigma M)^-1 M q.
+            let mut z = mq.clone();
+            pencil.solve(&mut z);
+            let a = dot(&z, &mq);
+            self.alpha.push(a);
+            self.basis.push(q);
+            self.mass_basis.push(mq);
+            // Full re-orthogonalisation in the M inner product (twice is enough).
+            for _ in 0..2 {
+                for (v, mv) in self.basis.iter().zip(&self.mass_basis) {
+                    let c = dot(&z, mv);
+                    axpy(-c, v, &mut z);
+                }
+            }
+            let mut mz = vec![0.0; n];
+            pencil.mass(&z, &mut mz);
+            let b2 = dot(&z, &mz);
+            let steps = self.basis.len();
+            let invariant = b2 <= (1e-14 * a.abs()).powi(2);
+            let b = if invariant { 0.0 } else { b2.max(0.0).sqrt() };
+            if !invariant {
+                scale(&mut z, 1.0 / b);
+                scale(&mut mz, 1.0 / b);
+                self.beta.push(b);
+                self.next = Some((z, mz));
+            }
+            if steps >= check_at || steps == max_steps || (invariant && steps >= count) {
+                if let Some(result) = converged_pairs(
+                    &self.alpha,
+                    &self.beta[..steps - 1],
+                    b,
+                    &self.basis,
+                    self.shift,
+                    count,
+                    tol,
+                ) {
+                    return Ok(result);
+                }
+                check_at = steps + 1 + steps / 8;
+            }
+            if steps >= max_steps {
+                let converged =
+                    converged_count(&self.alpha, &self.beta[..steps - 1], b, count, tol);
+                return Err(LanczosError::NotConverged {
+                    steps,
+                    converged,
+                    wanted: count,
+                });
+            }
+        }
+    }
+}
+
+/// Ritz values (descending theta) and vectors of the tridiagonal matrix.
+fn tridiagonal_eigen(alpha: &[f64], beta: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
+    let m = alpha.len();
+    let mut t = DMatrix::<f64>::zeros(m, m);
+    for i in 0..m {
+        t[(i, i)] = alpha[i];
+        if i + 1 < m {
+            t[(i, i + 1)] = beta[i];
+            t[(i + 1, i)] = beta[i];
+        }
+    }
+    let eigen = SymmetricEigen::new(t);
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&i, &j| eigen.eigenvalues[j].total_cmp(&eigen.eigenvalues[i]));
+    let values = order.iter().map(|&i| eigen.eigenvalues[i]).collect();
+    let vectors = DMatrix::from_fn(m, m, |r, c| eigen.eigenvectors[(r, order[c])]);
+    (values, vectors)
+}
+
+fn converged_count(alpha: &[f64], beta: &[f64], b: f64, count: usize, tol: f64) -> usize {
+    let (theta, s) = tridiagonal_eigen(alpha, beta);
+    let last = alpha.len() - 1;
+    (0..count.min(theta.len()))
+        .take_while(|&i| (b * s[(last, i)]).abs() <= tol * theta[i].abs())
+        .count()
+}
+
+fn converged_pairs(
+    alpha: &[f64],
+    beta: &[f64],
+    b: f64,
+    basis: &[Vec<f64>],
+    shift: f64,
+    count: usize,
+    tol: f64,
+) -> Option<Eigenpairs> {
+    let (theta, s) = tridiagonal_eigen(alpha, beta);
+    if theta.len() < count {
+        return None;
+    }
+    let last = alpha.len() - 1;
+    for i in 0..count {
+        if theta[i] <= 0.0 || (b * s[(last, i)]).abs() > tol * theta[i] {
+            return None;
+        }
+    }
+    let n = basis[0].len();
+    let mut values = Vec::with_capacity(count);
+    let mut vectors = Vec::with_capacity(count);
+    for i in 0..count {
+        values.push(shift + 1.0 / theta[i]);
+        let mut x = vec![0.0; n];
+        for (k, v) in basis.iter().enumerate() {
+            axpy(s[(k, i)], v, &mut x);
+        }
+        vectors.push(x);
+    }
+    Some(Eigenpairs {
+        values,
+        vectors,
+        steps: alpha.len(),
+    })
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
+}
+
+fn scale(x: &mut [f64], a: f64) {
+    for xi in x {
+        *xi *= a;
+    }
+}
+
+/// A small deterministic generator for start vectors (SplitMix64).
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn next_unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}
+
+fn random_vector(rng: &mut SplitMix64, n: usize) -> Vec<f64> {
+    (0..n).map(|_| rng.next_unit()).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Dense test pencil: K tridiagonal spring chain, M diagonal masses.
+    struct Chain {
+        k: DMatrix<f64>,
+        shifted_inverse: DMatrix<f64>,
+        m: Vec<f64>,
+    }
+
+    impl Chain {
+        fn new(n: usize, shift: f64, free_end: bool) -> Self {
+            let mut k = DMatrix::<f64>::zeros(n, n);
+            for i in 0..n {
+                k[(i, i)] = if free_end && i + 1 == n { 1.0 } else { 2.0 };
+                if i + 1 < n {
+                    k[(i, i + 1)] = -1.0;
+                    k[(i + 1, i)] = -1.0;
+                }
+            }
+            let m: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * (i % 3) as f64).collect();
+            let mut shifted = k.clone();
+            for i in 0..n {
+                shifted[(i, i)] -= shift * m[i];
+            }
+            let shifted_inverse = shifted.try_inverse().unwrap();
+            Self {
+                k,
+                shifted_inverse,
+                m,
+            }
+        }
+    }
+
+    impl ShiftedPencil for Chain {
+        fn dim(&self) -> usize {
+            self.m.len()
+        }
+        fn solve(&self, x: &mut [f64]) {
+            let v = nalgebra::DVector::from_column_slice(x);
+            x.copy_from_slice((&self.shifted_inverse * v).as_slice());
+        }
+        fn mass(&self, x: &[f64], y: &mut [f64]) {
+            for i in 0..x.len() {
+                y[i] = self.m[i] * x[i];
+            }
+        }
+    }
+
+    fn reference(chain: &Chain) -> Vec<f64> {
+        // M^-1/2 K M^-1/2, dense.
+        let n = chain.m.len();
+        let c = DMatrix::from_fn(n, n, |i, j| {
+            chain.k[(i, j)] / (chain.m[i] * chain.m[j]).sqrt()
+        });
+        let mut values: Vec<f64> = SymmetricEigen::new(c).eigenvalues.iter().copied().collect();
+        values.sort_by(f64::total_cmp);
+        values
+    }
+
+    #[test]
+    fn matches_dense_eigenvalues_and_vectors_are_m_orthonormal() {
+        let shift = -0.01;
+        let chain = Chain::new(300, shift, true);
+        let exact = reference(&chain);
+        let pairs = smallest_eigenpairs(&chain, shift, 12, &LanczosOptions::default()).unwrap();
+        for (i, (&ours, &theirs)) in pairs.values.iter().zip(&exact).enumerate() {
+            assert!(
+                (ours - theirs).abs() <= 1e-8 * theirs.abs(),
+                "{i}: {ours} vs {theirs}"
+            );
+        }
+        let n = chain.m.len();
+        for (a, x) in pairs.vectors.iter().enumerate() {
+            // Residual K x - lambda M x.
+            let kx = &chain.k * nalgebra::DVector::from_column_slice(x);
+            let residual: f64 = (0..n)
+                .map(|i| (kx[i] - pairs.values[a] * chain.m[i] * x[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!(residual < 1e-7, "mode {a}: residual {residual}");
+            for (b, y) in pairs.vectors.iter().enumerate() {
+                let product: f64 = (0..n).map(|i| x[i] * chain.m[i] * y[i]).sum();
+                let expected = if a == b { 1.0 } else { 0.0 };
+                assert!((product - expected).abs() < 1e-9, "({a}, {b}): {product}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_singular_stiffness_gives_the_zero_eigenvalue() {
+        // Free-free chain: K has the rigid-body null vector; a negative shift makes the
+        // pencil definite and the zero eigenvalue is found.
+        let n = 40;
+        let shift = -0.5;
+        let mut chain = Chain::new(n, shift, true);
+        chain.k[(0, 0)] = 1.0;
+        let mut shifted = chain.k.clone();
+        for i in 0..n {
+            shifted[(i, i)] -= shift * chain.m[i];
+        }
+        chain.shifted_inverse = shifted.try_inverse().unwrap();
+        let pairs = smallest_eigenpairs(&chain, shift, 3, &LanczosOptions::default()).unwrap();
+        assert!(pairs.values[0].abs() < 1e-10, "{}", pairs.values[0]);
+        let exact = reference(&chain);
+        assert!((pairs.values[2] - exact[2]).abs() < 1e-9 * exact[2]);
+    }
+
+    #[test]
+    fn small_problems_and_bad_requests() {
+        let chain = Chain::new(5, -0.01, false);
+        let exact = reference(&chain);
+        let pairs = smallest_eigenpairs(&chain, -0.01, 5, &LanczosOptions::default()).unwrap();
+        for (ours, theirs) in pairs.values.iter().zip(&exact) {
+            assert!((ours - theirs).abs() < 1e-10);
+        }
+        assert!(matches!(
+            smallest_eigenpairs(&chain, -0.01, 6, &LanczosOptions::default()),
+            Err(LanczosError::TooMany { .. })
+        ));
+    }
+}

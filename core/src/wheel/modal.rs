@@ -1,0 +1,1050 @@
+//! Modal analysis of an axisymmetric wheel section (thesis 3.5.2.2) and the modal
+//! identification of 3.6: mesh, harmonic-independent assembly, per harmonic n = 0..N one
+//! sparse Cholesky factorization of the shifted stiffness and a shift-invert Lanczos
+//! solve, then for each mode the number of nodal diameters n (the harmonic itself), of
+//! nodal circles m (sign changes of the axial amplitude along the inner web face, 3.6.3),
+//! the class (axial, radial or circumferential from the tyre's motion), the damping of
+//! Eq. 3.19 and the mass-normalised amplitudes at the ring radii (3.6.1) and at the
+//! contact point, with the rotation of Eq. 3.18 (3.6.2).
+//!
+//! Amplitudes are those of the section at the angle where the mode's cos(n theta)
+//! distribution peaks: for n >= 1 each mode exists twice (cos and sin, the same
+//! frequency) and the pair is counted twice in mode numbers, as a 3D analysis does.
+//! Modes are normalised to unit modal mass over the full 3D wheel.
+
+use crate::axisymmetric::{Material, element_parts};
+use crate::mesh::{Mesh, MeshError, MeshOptions, mesh_outline};
+use crate::numerics::lanczos::{Lanczos, LanczosError, LanczosOptions, ShiftedPencil};
+use crate::numerics::sparse::{Cholesky, CholeskyAnalysis, SparseError, SymmetricPattern};
+use crate::wheel::section::WheelSection;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::time::{Duration, Instant};
+use thiserror::Error;
+
+/// Which modes to extract.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ModeSelection {
+    /// The lowest `count` modes, each n >= 1 mode counted twice (N_m, 4.4: 48); a pair
+    /// that straddles the count is kept whole.
+    Lowest { count: usize },
+    /// Every mode below a frequency [Hz].
+    Below { frequency_hz: f64 },
+}
+
+/// Modal damping ratios of Eq. 3.19 by number of nodal diameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModalDamping {
+    /// n = 0 (thesis: 1e-3).
+    pub zero_diameters: f64,
+    /// n = 1 (thesis: 1e-2).
+    pub one_diameter: f64,
+    /// n >= 2 (thesis: 1e-4).
+    pub more_diameters: f64,
+}
+
+impl Default for ModalDamping {
+    fn default() -> Self {
+        Self {
+            zero_diameters: 1e-3,
+            one_diameter: 1e-2,
+            more_diameters: 1e-4,
+        }
+    }
+}
+
+impl ModalDamping {
+    pub fn ratio(&self, harmonic: u32) -> f64 {
+        match harmonic {
+            0 => self.zero_diameters,
+            1 => self.one_diameter,
+            _ => self.more_diameters,
+        }
+    }
+}
+
+/// Options of the modal analysis; defaults are the thesis's (3.3.2, 4.4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModalOptions {
+    /// Largest element size h [m] (7 mm).
+    pub max_element_size: f64,
+    /// Smallest triangle angle the mesher aims for [degrees].
+    pub min_angle_deg: f64,
+    /// Harmonics 0..=max_harmonic are analysed (n_f = 12).
+    pub max_harmonic: u32,
+    pub modes: ModeSelection,
+    pub damping: ModalDamping,
+    /// Axial amplitudes below this fraction of the face's largest are zero when nodal
+    /// circles are counted (tol_err of 3.6.3).
+    pub nodal_tolerance: f64,
+    /// Clamp the bore (3.5.2.2); unclamped only for checks.
+    pub clamp_bore: bool,
+}
+
+impl Default for ModalOptions {
+    fn default() -> Self {
+        Self {
+            max_element_size: 0.007,
+            min_angle_deg: 25.0,
+            max_harmonic: 12,
+            modes: ModeSelection::Lowest { count: 48 },
+            damping: ModalDamping::default(),
+            nodal_tolerance: 0.05,
+            clamp_bore: true,
+        }
+    }
+}
+
+impl ModalOptions {
+    /// Checks ranges; errors name the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let h = self.max_element_size;
+        if !(h.is_finite() && (1e-4..=0.1).contains(&h)) {
+            return Err(format!(
+                "modal.max_element_size = {h}: must be a length in [0.0001, 0.1] m"
+            ));
+        }
+        if !(self.min_angle_deg.is_finite() && (0.0..=30.0).contains(&self.min_angle_deg)) {
+            return Err(format!(
+                "modal.min_angle_deg = {}: must be in [0, 30] degrees",
+                self.min_angle_deg
+            ));
+        }
+        if self.max_harmonic > 64 {
+            return Err(format!(
+                "modal.max_harmonic = {}: must be in [0, 64]",
+                self.max_harmonic
+            ));
+        }
+        match self.modes {
+            ModeSelection::Lowest { count } if !(1..=1000).contains(&count) => {
+                return Err(format!(
+                    "modal.modes.lowest.count = {count}: must be in [1, 1000]"
+                ));
+            }
+            ModeSelection::Below { frequency_hz }
+                if !(frequency_hz.is_finite() && frequency_hz > 0.0 && frequency_hz <= 1e5) =>
+            {
+                return Err(format!(
+                    "modal.modes.below.frequency_hz = {frequency_hz}: must be in (0, 100000] Hz"
+                ));
+            }
+            _ => {}
+        }
+        for (field, value) in [
+            ("zero_diameters", self.damping.zero_diameters),
+            ("one_diameter", self.damping.one_diameter),
+            ("more_diameters", self.damping.more_diameters),
+        ] {
+            if !(value.is_finite() && (0.0..1.0).contains(&value)) {
+                return Err(format!(
+                    "modal.damping.{field} = {value}: must be a damping ratio in [0, 1)"
+                ));
+            }
+        }
+        if !(self.nodal_tolerance.is_finite() && (0.0..1.0).contains(&self.nodal_tolerance)) {
+            return Err(format!(
+                "modal.nodal_tolerance = {}: must be in [0, 1)",
+                self.nodal_tolerance
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Dominant motion of the tyre in a mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModeClass {
+    Axial,
+    Radial,
+    Circumferential,
+}
+
+impl ModeClass {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Axial => "axial",
+            Self::Radial => "radial",
+            Self::Circumferential => "circumferential",
+        }
+    }
+}
+
+/// Mass-normalised amplitudes at the contact point [m/sqrt(kg)] and the rotation about
+/// the circumferential axis [rad/sqrt(kg)] (Eq. 3.18: d u_radial / d z).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactAmplitudes {
+    pub radial: f64,
+    pub axial: f64,
+    pub circumferential: f64,
+    pub rotation: f64,
+}
+
+/// One identified mode (for n >= 1, one of a pair).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Mode {
+    /// 1-based mode number counting n >= 1 modes twice (of the first of the pair).
+    pub number: usize,
+    /// Nodal diameters n (the harmonic).
+    pub nodal_diameters: u32,
+    /// Nodal circles m.
+    pub nodal_circles: usize,
+    pub class: ModeClass,
+    pub frequency_hz: f64,
+    pub damping_ratio: f64,
+    /// 2 for n >= 1 (cos and sin twins), 1 for n = 0.
+    pub multiplicity: usize,
+    pub contact: ContactAmplitudes,
+    /// Axial amplitudes on the inner face at the ring radii r1..r6 [m/sqrt(kg)].
+    pub rings: [f64; 6],
+}
+
+/// Time spent per stage.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StageTimings {
+    pub mesh: Duration,
+    pub assembly: Duration,
+    pub factorization: Duration,
+    pub eigensolve: Duration,
+    pub identification: Duration,
+}
+
+impl StageTimings {
+    pub fn total(&self) -> Duration {
+        self.mesh + self.assembly + self.factorization + self.eigensolve + self.identification
+    }
+}
+
+/// Why a modal analysis failed.
+#[derive(Debug, Error)]
+pub enum ModalError {
+    #[error("{0}")]
+    Options(String),
+    #[error("meshing the section failed: {0}")]
+    Mesh(#[from] MeshError),
+    #[error("sparse solver: {0}")]
+    Sparse(#[from] SparseError),
+    #[error("eigen-solver, harmonic {harmonic}: {source}")]
+    Eigen { harmonic: u32, source: LanczosError },
+    #[error("{0}")]
+    Section(String),
+}
+
+/// A point on the section boundary: the quadratic edge it lies on and its shape
+/// function values and derivatives with respect to z along the edge.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoundaryProbe {
+    pub nodes: [usize; 3],
+    pub weights: [f64; 3],
+    pub d_dz: [f64; 3],
+    pub point: (f64, f64),
+}
+
+impl BoundaryProbe {
+    /// Value of a nodal field at the probe.
+    pub fn value(&self, field: impl Fn(usize) -> f64) -> f64 {
+        (0..3).map(|k| self.weights[k] * field(self.nodes[k])).sum()
+    }
+
+    /// Axial derivative of a nodal field along the edge.
+    pub fn derivative(&self, field: impl Fn(usize) -> f64) -> f64 {
+        (0..3).map(|k| self.d_dz[k] * field(self.nodes[k])).sum()
+    }
+}
+
+fn edge_shape(s: f64) -> ([f64; 3], [f64; 3]) {
+    (
+        [0.5 * s * (s - 1.0), 1.0 - s * s, 0.5 * s * (s + 1.0)],
+        [s - 0.5, -2.0 * s, s + 0.5],
+    )
+}
+
+fn probe_on_edge(mesh: &Mesh, edge: [usize; 3], s: f64) -> BoundaryProbe {
+    let (n, dn) = edge_shape(s);
+    let (mut z, mut r, mut dz_ds) = (0.0, 0.0, 0.0);
+    for k in 0..3 {
+        let [zk, rk] = mesh.nodes[edge[k]];
+        z += n[k] * zk;
+        r += n[k] * rk;
+        dz_ds += dn[k] * zk;
+    }
+    let d_dz = if dz_ds.abs() > 1e-12 {
+        dn.map(|d| d / dz_ds)
+    } else {
+        [0.0; 3]
+    };
+    BoundaryProbe {
+        nodes: edge,
+        weights: n,
+        d_dz,
+        point: (z, r),
+    }
+}
+
+/// The point of the inner (smallest z) face at radius `radius`.
+fn inner_face_probe(mesh: &Mesh, edges: &[[usize; 3]], radius: f64) -> Option<BoundaryProbe> {
+    let mut best: Option<BoundaryProbe> = None;
+    for &edge in edges {
+        let [ra, rm, rb] = edge.map(|i| mesh.nodes[i][1]);
+        // r(s) = rm + s (rb - ra) / 2 + s^2 (ra + rb - 2 rm) / 2 = radius.
+        let (a, b, c) = (0.5 * (ra + rb - 2.0 * rm), 0.5 * (rb - ra), rm - radius);
+        let mut roots = Vec::with_capacity(2);
+        if a.abs() < 1e-14 * (ra.abs() + rb.abs()) {
+            if b != 0.0 {
+                roots.push(-c / b);
+            } else if c == 0.0 {
+                roots.extend([-1.0, 1.0]);
+            }
+        } else {
+            let disc = b * b - 4.0 * a * c;
+            if disc >= 0.0 {
+                let q = -0.5 * (b + b.signum() * disc.sqrt());
+                if q != 0.0 {
+                    roots.push(q / a);
+                    roots.push(c / q);
+                } else {
+                    roots.push(0.0);
+                }
+            }
+        }
+        for s in roots {
+            if (-1.0 - 1e-9..=1.0 + 1e-9).contains(&s) {
+                let probe = probe_on_edge(mesh, edge, s.clamp(-1.0, 1.0));
+                if best.is_none_or(|b| probe.point.0 < b.point.0) {
+                    best = Some(probe);
+                }
+            }
+        }
+    }
+    best
+}
+
+/// The boundary point nearest to `target`.
+fn nearest_boundary_probe(mesh: &Mesh, edges: &[[usize; 3]], target: (f64, f64)) -> BoundaryProbe {
+    let mut best = (f64::INFINITY, edges[0], 0.0);
+    for &edge in edges {
+        for k in 0..=40 {
+            let s = -1.0 + f64::from(k) / 20.0;
+            let p = probe_on_edge(mesh, edge, s).point;
+            let d = (p.0 - target.0).hypot(p.1 - target.1);
+            if d < best.0 {
+                best = (d, edge, s);
+            }
+        }
+    }
+    // Refine by golden-section search on the best edge around the best sample.
+    let (_, edge, s0) = best;
+    let distance = |s: f64| {
+        let p = probe_on_edge(mesh, edge, s).point;
+        (p.0 - target.0).hypot(p.1 - target.1)
+    };
+    let (mut lo, mut hi) = ((s0 - 0.05).max(-1.0), (s0 + 0.05).min(1.0));
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..60 {
+        let (a, b) = (hi - g * (hi - lo), lo + g * (hi - lo));
+        if distance(a) < distance(b) {
+            hi = b;
+        } else {
+            lo = a;
+        }
+    }
+    probe_on_edge(mesh, edge, 0.5 * (lo + hi))
+}
+
+/// Everything about a section that does not depend on the harmonic: mesh, constraints,
+/// sparsity pattern and symbolic factorization, harmonic-independent global matrices,
+/// probe points.
+pub struct WheelModel {
+    pub section: WheelSection,
+    pub material: Material,
+    pub options: ModalOptions,
+    pub mesh: Mesh,
+    /// Free index of each global dof (`None`: clamped).
+    pub free: Vec<Option<usize>>,
+    pattern: SymmetricPattern,
+    analysis: CholeskyAnalysis,
+    /// Global K0, K1, K2 and M without the circumferential factor.
+    k_parts: [Vec<f64>; 3],
+    mass: Vec<f64>,
+    pub ring_probes: [BoundaryProbe; 6],
+    pub contact_probe: BoundaryProbe,
+    /// Inner-face probes from the bore to the inner tyre radius, for nodal circles.
+    pub face_probes: Vec<BoundaryProbe>,
+    /// Nodes of the tyre (r >= inner tyre radius), for the mode class.
+    pub tyre_nodes: Vec<usize>,
+    pub timings: StageTimings,
+}
+
+/// The modes of one harmonic.
+#[derive(Clone, Debug)]
+pub struct HarmonicModes {
+    pub harmonic: u32,
+    /// Eigenvalues omega^2 [rad^2/s^2], ascending.
+    pub eigenvalues: Vec<f64>,
+    /// Mass-normalised section amplitudes, `3 * node + {U_r, U_theta, U_z}` over all nodes
+    /// (clamped dofs zero).
+    pub shapes: Vec<Vec<f64>>,
+}
+
+/// Result of a modal analysis.
+#[derive(Clone, Debug)]
+pub struct ModalSolution {
+    /// Identified modes, ascending in frequency.
+    pub modes: Vec<Mode>,
+    /// Section shape of each entry of `modes` (same order).
+    pub shapes: Vec<Vec<f64>>,
+    pub timings: StageTimings,
+    /// Lanczos steps (shifted solves) in all.
+    pub solves: usize,
+}
+
+/// A factorized harmonic and its resumable Lanczos run.
+struct HarmonicSolver {
+    harmonic: u32,
+    factor: Cholesky,
+    mass: Vec<f64>,
+    lanczos: Lanczos,
+}
+
+struct Pencil<'a> {
+    factor: &'a Cholesky,
+    pattern: &'a SymmetricPattern,
+    mass: &'a [f64],
+}
+
+impl ShiftedPencil for Pencil<'_> {
+    fn dim(&self) -> usize {
+        self.pattern.dim()
+    }
+    fn solve(&self, x: &mut [f64]) {
+        self.factor.solve_in_place(x);
+    }
+    fn mass(&self, x: &[f64], y: &mut [f64]) {
+        self.pattern.multiply(self.mass, x, y);
+    }
+}
+
+/// Shift [rad^2/s^2]: below every eigenvalue, so K - shift M is positive definite even
+/// for an unclamped wheel; (2 pi 10 Hz)^2 keeps the lowest wheel modes well separated.
+const SHIFT: f64 = -(2.0 * PI * 10.0) * (2.0 * PI * 10.0);
+
+impl WheelModel {
+    /// Meshes the section and assembles the harmonic-independent matrices.
+    pub fn new(
+        section: &WheelSection,
+        material: &Material,
+        options: &ModalOptions,
+    ) -> Result<Self, ModalError> {
+        options.validate().map_err(ModalError::Options)?;
+        section
+            .validate()
+            .map_err(|e| ModalError::Section(e.to_string()))?;
+        let mut timings = StageTimings::default();
+        let start = Instant::now();
+        let mesh = mesh_outline(
+            &section.outline,
+            &MeshOptions {
+                max_element_size: options.max_element_size,
+                min_angle_deg: options.min_angle_deg,
+            },
+        )?;
+        timings.mesh = start.elapsed();
+        let start = Instant::now();
+        let tolerance = 1e-9 * section.wheel_radius.max(1.0);
+        let mut free = Vec::with_capacity(3 * mesh.nodes.len());
+        let mut next = 0;
+        for node in &mesh.nodes {
+            let clamped = options.clamp_bore && node[1] <= section.bore_radius + tolerance;
+            for _ in 0..3 {
+                if clamped {
+                    free.push(None);
+                } else {
+                    free.push(Some(next));
+                    next += 1;
+                }
+            }
+        }
+        let element_dofs = |e: usize| -> Vec<usize> {
+            mesh.elements[e]
+                .iter()
+                .flat_map(|&node| (0..3).map(move |d| 3 * node + d))
+                .collect()
+        };
+        let pattern = SymmetricPattern::new(mesh.elements.len(), 18, element_dofs, &free)?;
+        let mut k_parts = [pattern.zeros(), pattern.zeros(), pattern.zeros()];
+        let mut mass = pattern.zeros();
+        for e in 0..mesh.elements.len() {
+            let parts = element_parts(&mesh, e, material);
+            let flat = |m: &[[f64; 18]; 18]| -> Vec<f64> { m.iter().flatten().copied().collect() };
+            pattern.add_element(&mut k_parts[0], e, &flat(&parts.k0));
+            pattern.add_element(&mut k_parts[1], e, &flat(&parts.k1));
+            pattern.add_element(&mut k_parts[2], e, &flat(&parts.k2));
+            pattern.add_element(&mut mass, e, &flat(&parts.m));
+        }
+        timings.assembly = start.elapsed();
+        let start = Instant::now();
+        let analysis = pattern.analyse()?;
+        timings.factorization = start.elapsed();
+        let start = Instant::now();
+        let edges = mesh.boundary_edges();
+        let mut ring_probes = Vec::with_capacity(6);
+        for (j, &radius) in section.ring_radii[..6].iter().enumerate() {
+            let probe = inner_face_probe(&mesh, &edges, radius).ok_or_else(|| {
+                ModalError::Section(format!(
+                    "ring radius r{} = {radius} m does not cross the section's boundary",
+                    j + 1
+                ))
+            })?;
+            ring_probes.push(probe);
+        }
+        let ring_probes: [BoundaryProbe; 6] = ring_probes.try_into().expect("six rings");
+        let contact_probe = nearest_boundary_probe(&mesh, &edges, section.contact_point);
+        let (r0, r1) = (section.bore_radius, section.inner_tyre_radius);
+        let samples = 96;
+        let face_probes = (1..samples)
+            .filter_map(|k| {
+                let radius = r0 + (r1 - r0) * f64::from(k) / f64::from(samples);
+                inner_face_probe(&mesh, &edges, radius)
+            })
+            .collect();
+        let tyre_nodes = (0..mesh.nodes.len())
+            .filter(|&i| mesh.nodes[i][1] >= section.inner_tyre_radius - tolerance)
+            .collect();
+        timings.identification = start.elapsed();
+        Ok(Self {
+            section: section.clone(),
+            material: *material,
+            options: options.clone(),
+            mesh,
+            free,
+            pattern,
+            analysis,
+            k_parts,
+            mass,
+            ring_probes,
+            contact_probe,
+            face_probes,
+            tyre_nodes,
+            timings,
+        })
+    }
+
+    /// Number of free degrees of freedom.
+    pub fn dofs(&self) -> usize {
+        self.pattern.dim()
+    }
+
+    /// Stored entries of the Cholesky factor of the shifted stiffness.
+    pub fn factor_nonzeros(&self) -> usize {
+        self.analysis.factor_nonzeros()
+    }
+
+    /// Stored entries of the lower triangle of K (and of M).
+    pub fn nonzeros(&self) -> usize {
+        self.pattern.nnz()
+    }
+
+    /// Factorizes the shifted stiffness of one harmonic; returns the solver and the time.
+    fn harmonic_solver(&self, harmonic: u32) -> Result<(HarmonicSolver, Duration), ModalError> {
+        let start = Instant::now();
+        let n = f64::from(harmonic);
+        let c = crate::axisymmetric::circumferential_factor(harmonic);
+        let mass: Vec<f64> = self.mass.iter().map(|m| c * m).collect();
+        let shifted: Vec<f64> = (0..mass.len())
+            .map(|p| {
+                c * (self.k_parts[0][p] + n * self.k_parts[1][p] + n * n * self.k_parts[2][p])
+                    - SHIFT * mass[p]
+            })
+            .collect();
+        let factor = self.pattern.factorize(&self.analysis, &shifted)?;
+        Ok((
+            HarmonicSolver {
+                harmonic,
+                factor,
+                mass,
+                lanczos: Lanczos::new(SHIFT, LanczosOptions::default()),
+            },
+            start.elapsed(),
+        ))
+    }
+
+    /// The lowest `count` modes of a factorized harmonic (fewer if the problem is
+    /// smaller), continuing its Lanczos run; with the time and the steps added.
+    fn extract(
+        &self,
+        solver: &mut HarmonicSolver,
+        count: usize,
+    ) -> Result<(HarmonicModes, Duration, usize), ModalError> {
+        let start = Instant::now();
+        let before = solver.lanczos.steps();
+        let pencil = Pencil {
+            factor: &solver.factor,
+            pattern: &self.pattern,
+            mass: &solver.mass,
+        };
+        let harmonic = solver.harmonic;
+        let count = count.min(self.dofs());
+        let pairs = solver
+            .lanczos
+            .smallest(&pencil, count)
+            .map_err(|source| ModalError::Eigen { harmonic, source })?;
+        let total = self.free.len();
+        let shapes = pairs
+            .vectors
+            .iter()
+            .map(|x| {
+                let mut full = vec![0.0; total];
+                for (d, slot) in self.free.iter().enumerate() {
+                    if let Some(i) = slot {
+                        full[d] = x[*i];
+                    }
+                }
+                full
+            })
+            .collect();
+        Ok((
+            HarmonicModes {
+                harmonic,
+                eigenvalues: pairs.values,
+                shapes,
+            },
+            start.elapsed(),
+            solver.lanczos.steps() - before,
+        ))
+    }
+
+    /// The lowest `count` modes of one harmonic, with the time spent factorizing and in
+    /// the eigen-solver and the Lanczos steps taken.
+    pub fn harmonic_modes(
+        &self,
+        harmonic: u32,
+        count: usize,
+    ) -> Result<(HarmonicModes, Duration, Duration, usize), ModalError> {
+        let (mut solver, factor_time) = self.harmonic_solver(harmonic)?;
+        let (modes, eigen_time, steps) = self.extract(&mut solver, count)?;
+        Ok((modes, factor_time, eigen_time, steps))
+    }
+
+    /// Solves every harmonic and identifies the selected modes.
+    pub fn solve(&self) -> Result<ModalSolution, ModalError> {
+        let mut timings = self.timings;
+        let mut solves = 0;
+        let harmonics = self.options.max_harmonic + 1;
+        let mut found: Vec<HarmonicModes> = Vec::with_capacity(harmonics as usize);
+        let mut requested: Vec<usize> = vec![0; harmonics as usize];
+        let weight = |n: u32| if n == 0 { 1 } else { 2 };
+        // First pass: a few modes per harmonic; then widen the harmonics whose highest
+        // computed mode is still below the cut.
+        let initial = match self.options.modes {
+            ModeSelection::Lowest { count } => (count / (2 * harmonics as usize)).clamp(3, 8),
+            ModeSelection::Below { .. } => 4,
+        };
+        let mut solvers = Vec::with_capacity(harmonics as usize);
+        for n in 0..harmonics {
+            requested[n as usize] = initial;
+            let (mut solver, f) = self.harmonic_solver(n)?;
+            let (modes, e, steps) = self.extract(&mut solver, initial)?;
+            timings.factorization += f;
+            timings.eigensolve += e;
+            solves += steps;
+            found.push(modes);
+            solvers.push(solver);
+        }
+        loop {
+            let cut = self.cut_eigenvalue(&found, &weight);
+            let mut widened = false;
+            for n in 0..harmonics {
+                let h = &found[n as usize];
+                let exhausted = h.eigenvalues.len() < requested[n as usize];
+                let highest = h.eigenvalues.last().copied().unwrap_or(f64::INFINITY);
+                if !exhausted && highest <= cut {
+                    let more = 2 * requested[n as usize];
+                    requested[n as usize] = more;
+                    let (modes, e, steps) = self.extract(&mut solvers[n as usize], more)?;
+                    timings.eigensolve += e;
+                    solves += steps;
+                    found[n as usize] = modes;
+                    widened = true;
+                }
+            }
+            if !widened {
+                break;
+            }
+        }
+        let start = Instant::now();
+        let cut = self.cut_eigenvalue(&found, &weight);
+        let mut selected: Vec<(f64, u32, usize)> = found
+            .iter()
+            .flat_map(|h| {
+                h.eigenvalues
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, l)| **l <= cut)
+                    .map(move |(i, &l)| (l, h.harmonic, i))
+            })
+            .collect();
+        selected.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        if let ModeSelection::Lowest { count } = self.options.modes {
+            // Keep whole pairs until the count is reached.
+            let mut total = 0;
+            selected.retain(|&(_, n, _)| {
+                let keep = total < count;
+                if keep {
+                    total += weight(n);
+                }
+                keep
+            });
+        }
+        let mut modes = Vec::with_capacity(selected.len());
+        let mut shapes = Vec::with_capacity(selected.len());
+        let mut number = 1;
+        for &(lambda, n, i) in &selected {
+            let shape = &found[n as usize].shapes[i];
+            modes.push(self.identify(n, lambda, shape, number));
+            shapes.push(shape.clone());
+            number += weight(n) as usize;
+        }
+        timings.identification += start.elapsed();
+        Ok(ModalSolution {
+            modes,
+            shapes,
+            timings,
+            solves,
+        })
+    }
+
+    /// The eigenvalue up to which modes are wanted, from what has been found so far.
+    fn cut_eigenvalue(&self, found: &[HarmonicModes], weight: &impl Fn(u32) -> usize) -> f64 {
+        match self.options.modes {
+            ModeSelection::Below { frequency_hz } => (2.0 * PI * frequency_hz).powi(2),
+            ModeSelection::Lowest { count } => {
+                let mut all: Vec<(f64, usize)> = found
+                    .iter()
+                    .flat_map(|h| h.eigenvalues.iter().map(move |&l| (l, weight(h.harmonic))))
+                    .collect();
+                all.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let mut total = 0;
+                for (l, w) in all {
+                    total += w;
+                    if total >= count {
+                        return l;
+                    }
+                }
+                f64::INFINITY
+            }
+        }
+    }
+
+    /// Modal identification of one mode (3.6).
+    fn identify(&self, harmonic: u32, eigenvalue: f64, shape: &[f64], number: usize) -> Mode {
+        let u = |d: usize| move |node: usize| shape[3 * node + d];
+        let (radial, circumferential, axial) = (u(0), u(1), u(2));
+        let contact = ContactAmplitudes {
+            radial: self.contact_probe.value(radial),
+            axial: self.contact_probe.value(axial),
+            circumferential: self.contact_probe.value(circumferential),
+            rotation: self.contact_probe.derivative(radial),
+        };
+        let rings = self.ring_probes.map(|p| p.value(axial));
+        // Nodal circles: sign changes of the axial amplitude up the inner face.
+        let face: Vec<f64> = self.face_probes.iter().map(|p| p.value(axial)).collect();
+        let largest = face.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let threshold = self.options.nodal_tolerance * largest;
+        let mut nodal_circles = 0;
+        let mut last_sign = 0.0;
+        for &v in &face {
+            if v.abs() <= threshold {
+                continue;
+            }
+            let sign = v.signum();
+            if last_sign != 0.0 && sign != last_sign {
+                nodal_circles += 1;
+            }
+            last_sign = sign;
+        }
+        // Class from the tyre's motion.
+        let mut energy = [0.0; 3];
+        for &node in &self.tyre_nodes {
+            for (d, e) in energy.iter_mut().enumerate() {
+                *e += shape[3 * node + d].powi(2);
+            }
+        }
+        let class = if energy[1] >= energy[0] && energy[1] >= energy[2] {
+            ModeClass::Circumferential
+        } else if energy[2] >= energy[0] {
+            ModeClass::Axial
+        } else {
+            ModeClass::Radial
+        };
+        Mode {
+            number,
+            nodal_diameters: harmonic,
+            nodal_circles,
+            class,
+            frequency_hz: eigenvalue.max(0.0).sqrt() / (2.0 * PI),
+            damping_ratio: self.options.damping.ratio(harmonic),
+            multiplicity: if harmonic == 0 { 1 } else { 2 },
+            contact,
+            rings,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::axisymmetric::dense_frequencies;
+    use crate::wheel::receptance::wheel_receptance;
+    use crate::wheel::section::{WheelGenes, WheelTemplate};
+
+    fn reference_section() -> WheelSection {
+        WheelTemplate::default()
+            .build(&WheelGenes::REFERENCE)
+            .unwrap()
+    }
+
+    fn coarse(h: f64, max_harmonic: u32, modes: ModeSelection) -> ModalOptions {
+        ModalOptions {
+            max_element_size: h,
+            max_harmonic,
+            modes,
+            ..ModalOptions::default()
+        }
+    }
+
+    #[test]
+    fn sparse_lanczos_matches_the_dense_eigen_solution() {
+        let options = coarse(0.04, 12, ModeSelection::Lowest { count: 30 });
+        let model = WheelModel::new(&reference_section(), &Material::steel(), &options).unwrap();
+        let fixed: Vec<bool> = model.free.iter().map(Option::is_none).collect();
+        for n in [0, 1, 2, 7] {
+            let dense = dense_frequencies(&model.mesh, &model.material, n, &fixed);
+            let (modes, ..) = model.harmonic_modes(n, 6).unwrap();
+            for (i, lambda) in modes.eigenvalues.iter().enumerate() {
+                let f = lambda.sqrt() / (2.0 * PI);
+                assert!(
+                    (f / dense[i] - 1.0).abs() < 1e-9,
+                    "n = {n}, mode {i}: {f} vs dense {}",
+                    dense[i]
+                );
+            }
+        }
+    }
+
+    /// Eq. 2.6 with every mode of harmonics 0..=3 equals the direct solution of
+    /// (K_n - omega^2 M_n) U = F summed over the harmonics (undamped, below the first
+    /// resonance), for the three contact directions and the ring responses.
+    #[test]
+    fn modal_receptance_equals_the_direct_harmonic_solution() {
+        let mut options = coarse(0.03, 3, ModeSelection::Lowest { count: 1 });
+        options.damping = ModalDamping {
+            zero_diameters: 0.0,
+            one_diameter: 0.0,
+            more_diameters: 0.0,
+        };
+        // A small annular disc keeps the full eigen-decomposition cheap.
+        let outline = crate::geometry::Outline::from_corners(&[
+            (0.0, 0.1, 0.0),
+            (0.06, 0.1, 0.0),
+            (0.06, 0.3, 0.01),
+            (0.0, 0.3, 0.01),
+        ])
+        .unwrap();
+        let section = WheelSection {
+            outline,
+            bore_radius: 0.1,
+            wheel_radius: 0.3,
+            inner_tyre_radius: 0.27,
+            tyre_width: 0.06,
+            web_width: 0.06,
+            ring_radii: [0.12, 0.15, 0.18, 0.21, 0.24, 0.27, 0.29],
+            contact_point: (0.035, 0.3),
+        };
+        let model = WheelModel::new(&section, &Material::steel(), &options).unwrap();
+        assert!(model.dofs() < 600, "{}", model.dofs());
+        // Every mode of each harmonic.
+        let mut modes = Vec::new();
+        for n in 0..=3 {
+            let (harmonic, ..) = model.harmonic_modes(n, model.dofs()).unwrap();
+            for (lambda, shape) in harmonic.eigenvalues.iter().zip(&harmonic.shapes) {
+                modes.push(model.identify(n, *lambda, shape, 0));
+            }
+        }
+        let frequency = 40.0;
+        let modal = wheel_receptance(&modes, &[frequency]);
+        let omega2 = (2.0 * PI * frequency).powi(2);
+        let mut direct = [[0.0; 3]; 3];
+        let mut rings = [[0.0; 3]; 6];
+        // Section dof of each thesis direction: radial U_r, axial U_z, circumferential U_theta.
+        let dof = [0, 2, 1];
+        for n in 0..=3u32 {
+            let c = crate::axisymmetric::circumferential_factor(n);
+            let nf = f64::from(n);
+            let values: Vec<f64> = (0..model.mass.len())
+                .map(|p| {
+                    c * (model.k_parts[0][p]
+                        + nf * model.k_parts[1][p]
+                        + nf * nf * model.k_parts[2][p])
+                        - omega2 * c * model.mass[p]
+                })
+                .collect();
+            let factor = model.pattern.factorize(&model.analysis, &values).unwrap();
+            for k in 0..3 {
+                let mut rhs = vec![0.0; model.dofs()];
+                let probe = model.contact_probe;
+                for (w, node) in probe.weights.iter().zip(probe.nodes) {
+                    if let Some(i) = model.free[3 * node + dof[k]] {
+                        rhs[i] += w;
+                    }
+                }
+                factor.solve_in_place(&mut rhs);
+                let at = |node: usize, d: usize| model.free[3 * node + d].map_or(0.0, |i| rhs[i]);
+                for j in 0..3 {
+                    // For n >= 1 a circumferential force drives the sin family only.
+                    let coupled = n == 0 || (j == 2) == (k == 2);
+                    if coupled {
+                        direct[j][k] += probe.value(|node| at(node, dof[j]));
+                    }
+                }
+                if n == 0 || k != 2 {
+                    for (r, ring) in model.ring_probes.iter().enumerate() {
+                        rings[r][k] += ring.value(|node| at(node, 2));
+                    }
+                }
+            }
+        }
+        let scale = direct[0][0].abs().max(direct[1][1].abs());
+        for j in 0..3 {
+            for k in 0..3 {
+                let ours = modal.point[0][j][k];
+                assert!(ours.im.abs() < 1e-12 * scale);
+                assert!(
+                    (ours.re - direct[j][k]).abs() < 1e-6 * scale,
+                    "H[{j}][{k}]: modal {} vs direct {}",
+                    ours.re,
+                    direct[j][k]
+                );
+            }
+        }
+        for r in 0..6 {
+            for k in 0..3 {
+                let ours = modal.rings[0][r][k].re;
+                assert!(
+                    (ours - rings[r][k]).abs() < 1e-6 * scale,
+                    "ring {r}, force {k}: modal {ours} vs direct {}",
+                    rings[r][k]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn an_unclamped_wheel_has_six_rigid_body_modes() {
+        let mut options = coarse(0.02, 3, ModeSelection::Lowest { count: 10 });
+        options.clamp_bore = false;
+        let model = WheelModel::new(&reference_section(), &Material::steel(), &options).unwrap();
+        let solution = model.solve().unwrap();
+        // n = 0: axial translation and spin; n = 1: lateral translation and rocking, twice.
+        let rigid: Vec<&Mode> = solution
+            .modes
+            .iter()
+            .filter(|m| m.frequency_hz < 1.0)
+            .collect();
+        let count: usize = rigid.iter().map(|m| m.multiplicity).sum();
+        assert_eq!(
+            count,
+            6,
+            "{:?}",
+            solution
+                .modes
+                .iter()
+                .map(|m| m.frequency_hz)
+                .collect::<Vec<_>>()
+        );
+        for m in &rigid {
+            assert!(m.frequency_hz < 1e-2, "{} Hz", m.frequency_hz);
+        }
+        let first_elastic = solution
+            .modes
+            .iter()
+            .find(|m| m.frequency_hz >= 1.0)
+            .unwrap();
+        assert!(first_elastic.frequency_hz > 50.0);
+    }
+
+    #[test]
+    fn mesh_area_and_mass_match_the_section() {
+        let section = reference_section();
+        let options = ModalOptions {
+            clamp_bore: false,
+            ..ModalOptions::default()
+        };
+        let model = WheelModel::new(&section, &Material::steel(), &options).unwrap();
+        let area = section.outline.properties().area;
+        assert!((model.mesh.area() / area - 1.0).abs() < 1e-5);
+        // Mass: u^T M u for a unit axial translation (n = 0 has the factor 2 pi).
+        let mut u = vec![0.0; model.dofs()];
+        for node in 0..model.mesh.nodes.len() {
+            u[model.free[3 * node + 2].unwrap()] = 1.0;
+        }
+        let mut mu = vec![0.0; u.len()];
+        model.pattern.multiply(&model.mass, &u, &mut mu);
+        let mass = 2.0 * PI * u.iter().zip(&mu).map(|(a, b)| a * b).sum::<f64>();
+        let pappus = section.volume() * 7850.0;
+        assert!((mass / pappus - 1.0).abs() < 1e-5, "{mass} vs {pappus}");
+    }
+
+    #[test]
+    fn reference_wheel_modes_are_identified() {
+        let model = WheelModel::new(
+            &reference_section(),
+            &Material::steel(),
+            &ModalOptions::default(),
+        )
+        .unwrap();
+        let solution = model.solve().unwrap();
+        // 48 modes, or 49 when the 48th is the first of a pair (pairs are kept whole).
+        let count: usize = solution.modes.iter().map(|m| m.multiplicity).sum();
+        assert!(count == 48 || count == 49, "{count}");
+        assert!(
+            solution
+                .modes
+                .windows(2)
+                .all(|w| w[0].frequency_hz <= w[1].frequency_hz)
+        );
+        // The (n, 0) axial family, the modes that dominate rolling noise (2.3.1), for
+        // n = 2..6, each with zero nodal circles, mostly axial tyre motion.
+        for n in 2..=6 {
+            let family: Vec<&Mode> = solution
+                .modes
+                .iter()
+                .filter(|m| m.nodal_diameters == n && m.class == ModeClass::Axial)
+                .collect();
+            assert!(!family.is_empty(), "no axial mode with n = {n}");
+            assert_eq!(family[0].nodal_circles, 0, "n = {n}");
+        }
+        // Frequencies of the (n, 0) axial family grow with n.
+        let lowest = |n: u32| {
+            solution
+                .modes
+                .iter()
+                .find(|m| m.nodal_diameters == n && m.class == ModeClass::Axial)
+                .unwrap()
+                .frequency_hz
+        };
+        assert!((2..6).all(|n| lowest(n) < lowest(n + 1)));
+        // Damping by Eq. 3.19.
+        for m in &solution.modes {
+            let expected = match m.nodal_diameters {
+                0 => 1e-3,
+                1 => 1e-2,
+                _ => 1e-4,
+            };
+            assert_eq!(m.damping_ratio, expected);
+        }
+    }
+}
