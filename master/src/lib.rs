@@ -12,3 +12,4 @@ pub mod rng;
 pub mod runner;
 pub mod store;
 pub mod track_report;
+pub mod wheel_report;

@@ -5,7 +5,7 @@ use clap::{Parser, Subcommand};
 use quietwheel_master::config::{ConfigError, RunConfig};
 use quietwheel_master::optimise::{Optimisation, Summary};
 use quietwheel_master::runner::{RunNetwork, default_local_workers, dispatch_options, new_run_id};
-use quietwheel_master::{bench, track_report};
+use quietwheel_master::{bench, track_report, wheel_report};
 use quietwheel_worker::NetworkArgs;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -71,6 +71,45 @@ enum Command {
     },
     /// Print the default track config (thesis Table 4.2).
     DefaultTrackConfig,
+    /// Modal analysis of one wheel: mode table (CSV, JSON), 3D mode shapes (VTK) and
+    /// receptances (CSV, SVG). The wheel is a genome (default: the thesis's reference)
+    /// or an outline file with its landmarks.
+    Modal {
+        /// Genes x1,x2,x3,x4 [m, m, -, m] of the parametric section (thesis Table 3.2).
+        #[arg(long, conflicts_with_all = ["outline", "landmarks"])]
+        genome: Option<String>,
+        /// A section outline file (format: docs/wheel-geometry.md); needs --landmarks.
+        #[arg(long, requires = "landmarks")]
+        outline: Option<PathBuf>,
+        /// Landmarks of the outline (bore, radii, rings, contact point; TOML).
+        #[arg(long, requires = "outline")]
+        landmarks: Option<PathBuf>,
+        /// Wheel template, modal options and material (TOML; see
+        /// `quietwheel-master default-modal-config`).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        #[arg(long, default_value = "modal")]
+        out: PathBuf,
+        #[arg(long, default_value_t = 50.0)]
+        min_hz: f64,
+        #[arg(long, default_value_t = 5000.0)]
+        max_hz: f64,
+        #[arg(long, default_value_t = 1.0)]
+        step_hz: f64,
+        /// Angular slices of the 3D mode-shape reconstruction.
+        #[arg(long, default_value_t = 36)]
+        vtk_slices: usize,
+    },
+    /// Print the default modal config (wheel template, modal options, material).
+    DefaultModalConfig,
+    /// Write the reference and Table 3.2 bound sections (outline files, table, drawing).
+    WheelSections {
+        /// Wheel template (the `[wheel]` table of a modal config).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        #[arg(long, default_value = "wheel-sections")]
+        out: PathBuf,
+    },
     /// Write the UIC54 and modified UIC54 rail profiles (outline files, properties, SVG).
     RailProfiles {
         #[arg(long, default_value = "rail-profiles")]
@@ -159,6 +198,69 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
         Command::RailProfiles { out } => {
             track_report::write_rail_profiles(&out)?;
             println!("rail profiles in {}", out.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Modal {
+            genome,
+            outline,
+            landmarks,
+            config,
+            out,
+            min_hz,
+            max_hz,
+            step_hz,
+            vtk_slices,
+        } => {
+            let config = match &config {
+                Some(path) => wheel_report::load_modal_config(path)?,
+                None => wheel_report::ModalConfig::default(),
+            };
+            if !(3..=720).contains(&vtk_slices) {
+                return Err(ConfigError::Field {
+                    field: "--vtk-slices".into(),
+                    message: format!("must be in [3, 720], got {vtk_slices}"),
+                }
+                .into());
+            }
+            let section = match (&outline, &landmarks) {
+                (Some(outline), Some(landmarks)) => wheel_report::load_section(outline, landmarks)?,
+                _ => {
+                    let genes = match &genome {
+                        Some(text) => wheel_report::parse_genome(text)?,
+                        None => quietwheel_core::wheel::WheelGenes::REFERENCE,
+                    };
+                    config.wheel.build(&genes).map_err(|e| ConfigError::Field {
+                        field: "--genome".into(),
+                        message: e.to_string(),
+                    })?
+                }
+            };
+            let grid = track_report::frequency_grid(min_hz, max_hz, step_hz)?;
+            let solution =
+                wheel_report::write_modal_report(&section, &config, &grid, vtk_slices, &out)?;
+            println!(
+                "{} modes up to {:.1} Hz in {} ({:.0} ms)",
+                solution.modes.iter().map(|m| m.multiplicity).sum::<usize>(),
+                solution.modes.last().map_or(0.0, |m| m.frequency_hz),
+                out.display(),
+                solution.timings.total().as_secs_f64() * 1e3
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::DefaultModalConfig => {
+            print!(
+                "{}",
+                toml::to_string_pretty(&wheel_report::ModalConfig::default())?
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::WheelSections { config, out } => {
+            let config = match &config {
+                Some(path) => wheel_report::load_modal_config(path)?,
+                None => wheel_report::ModalConfig::default(),
+            };
+            wheel_report::write_wheel_sections(&config.wheel, &out)?;
+            println!("wheel sections in {}", out.display());
             Ok(ExitCode::SUCCESS)
         }
         Command::DefaultTrackConfig => {

@@ -6,4 +6,4 @@ pub mod receptance;
 pub mod section;
 
 pub use modal::{ModalOptions, ModalSolution, Mode, ModeClass, WheelModel};
-pub use section::{WheelError, WheelGenes, WheelSection, WheelTemplate};
+pub use section::{SectionLandmarks, WheelError, WheelGenes, WheelSection, WheelTemplate};

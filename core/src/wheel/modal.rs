@@ -706,7 +706,7 @@ impl WheelModel {
             let shape = &found[n as usize].shapes[i];
             modes.push(self.identify(n, lambda, shape, number));
             shapes.push(shape.clone());
-            number += weight(n) as usize;
+            number += weight(n);
         }
         timings.identification += start.elapsed();
         Ok(ModalSolution {
@@ -839,6 +839,8 @@ mod tests {
     /// (K_n - omega^2 M_n) U = F summed over the harmonics (undamped, below the first
     /// resonance), for the three contact directions and the ring responses.
     #[test]
+    // The loops index several parallel arrays (direction, ring) at once.
+    #[allow(clippy::needless_range_loop)]
     fn modal_receptance_equals_the_direct_harmonic_solution() {
         let mut options = coarse(0.03, 3, ModeSelection::Lowest { count: 1 });
         options.damping = ModalDamping {
@@ -1045,6 +1047,51 @@ mod tests {
                 _ => 1e-4,
             };
             assert_eq!(m.damping_ratio, expected);
+        }
+    }
+
+    /// Item 6a: the first 20 modes (pairs counted twice) converge with the element size;
+    /// the table is printed for `docs/validation.md` (run with `--nocapture`).
+    #[test]
+    fn first_twenty_frequencies_converge_with_element_size() {
+        let section = reference_section();
+        let sizes = [0.014, 0.010, 0.007, 0.005, 0.0035];
+        let mut table: Vec<Vec<(u32, f64)>> = Vec::new();
+        for &h in &sizes {
+            let options = coarse(h, 12, ModeSelection::Lowest { count: 20 });
+            let model = WheelModel::new(&section, &Material::steel(), &options).unwrap();
+            let solution = model.solve().unwrap();
+            eprintln!(
+                "h = {h}: {} elements, {} dofs",
+                model.mesh.elements.len(),
+                model.dofs()
+            );
+            table.push(
+                solution
+                    .modes
+                    .iter()
+                    .map(|m| (m.nodal_diameters, m.frequency_hz))
+                    .collect(),
+            );
+        }
+        let finest = table.last().unwrap().clone();
+        eprintln!("| mode | n | h = 14 mm | 10 mm | 7 mm | 5 mm | 3.5 mm | 7 mm vs 3.5 mm |");
+        for (i, &(n, f_fine)) in finest.iter().enumerate() {
+            let row: Vec<String> = table.iter().map(|t| format!("{:.2}", t[i].1)).collect();
+            eprintln!(
+                "| {} | {n} | {} | {:+.3} % |",
+                i + 1,
+                row.join(" | "),
+                100.0 * (table[2][i].1 / f_fine - 1.0)
+            );
+            for (k, t) in table.iter().enumerate() {
+                assert_eq!(t[i].0, n, "mode order differs at h = {}", sizes[k]);
+            }
+            // Conforming elements converge from above; the 7 mm default is within 0.05 %
+            // and 5 mm within 0.02 % of the 3.5 mm result (measured: 0.006 % and 0.002 %).
+            assert!(table[2][i].1 >= f_fine * (1.0 - 1e-7));
+            assert!(table[2][i].1 / f_fine - 1.0 < 5e-4, "mode {}", i + 1);
+            assert!(table[3][i].1 / f_fine - 1.0 < 2e-4, "mode {}", i + 1);
         }
     }
 }

@@ -22,8 +22,11 @@ pub struct WheelReceptance {
     pub rings: Vec<[[Complex64; 3]; 6]>,
 }
 
-/// Contact and ring amplitudes at angle 0 of each twin of a mode.
-fn twins(mode: &Mode) -> Vec<([f64; 3], [f64; 6])> {
+/// Contact amplitudes (radial, axial, circumferential) and ring amplitudes at angle 0 of
+/// each twin of a mode.
+type Twins = Vec<([f64; 3], [f64; 6])>;
+
+fn twins(mode: &Mode) -> Twins {
     let c = &mode.contact;
     if mode.nodal_diameters == 0 {
         vec![([c.radial, c.axial, c.circumferential], mode.rings)]
@@ -37,7 +40,7 @@ fn twins(mode: &Mode) -> Vec<([f64; 3], [f64; 6])> {
 
 /// Eq. 2.6 over the given modes, on any frequency grid [Hz].
 pub fn wheel_receptance(modes: &[Mode], frequencies_hz: &[f64]) -> WheelReceptance {
-    let shapes: Vec<(f64, f64, Vec<([f64; 3], [f64; 6])>)> = modes
+    let shapes: Vec<(f64, f64, Twins)> = modes
         .iter()
         .map(|m| (2.0 * PI * m.frequency_hz, m.damping_ratio, twins(m)))
         .collect();

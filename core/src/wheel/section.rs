@@ -205,6 +205,54 @@ pub struct WheelSection {
     pub contact_point: (f64, f64),
 }
 
+/// The landmarks of a user-supplied section (everything of [`WheelSection`] but the
+/// outline), read from TOML beside an outline file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SectionLandmarks {
+    pub bore_radius: f64,
+    pub wheel_radius: f64,
+    pub inner_tyre_radius: f64,
+    pub tyre_width: f64,
+    pub web_width: f64,
+    pub ring_radii: [f64; 7],
+    pub contact_point: (f64, f64),
+}
+
+impl WheelSection {
+    /// A section from an outline and its landmarks, checked against each other.
+    pub fn from_outline(
+        outline: Outline,
+        landmarks: &SectionLandmarks,
+    ) -> Result<Self, WheelError> {
+        let section = Self {
+            outline,
+            bore_radius: landmarks.bore_radius,
+            wheel_radius: landmarks.wheel_radius,
+            inner_tyre_radius: landmarks.inner_tyre_radius,
+            tyre_width: landmarks.tyre_width,
+            web_width: landmarks.web_width,
+            ring_radii: landmarks.ring_radii,
+            contact_point: landmarks.contact_point,
+        };
+        section.validate()?;
+        Ok(section)
+    }
+
+    /// The landmarks of this section.
+    pub fn landmarks(&self) -> SectionLandmarks {
+        SectionLandmarks {
+            bore_radius: self.bore_radius,
+            wheel_radius: self.wheel_radius,
+            inner_tyre_radius: self.inner_tyre_radius,
+            tyre_width: self.tyre_width,
+            web_width: self.web_width,
+            ring_radii: self.ring_radii,
+            contact_point: self.contact_point,
+        }
+    }
+}
+
 /// Why a design is not a buildable wheel.
 #[derive(Debug, Error, PartialEq)]
 pub enum WheelError {
@@ -529,7 +577,7 @@ impl WheelSection {
             r_min = r_min.min(r);
             r_max = r_max.max(r);
         }
-        if !(r_min > 0.0) {
+        if r_min.is_nan() || r_min <= 0.0 {
             return bad(format!(
                 "the outline reaches r = {r_min}: an axisymmetric section must lie at r > 0"
             ));
@@ -541,7 +589,7 @@ impl WheelSection {
             ));
         }
         for (j, pair) in self.ring_radii.windows(2).enumerate() {
-            if !(pair[0] < pair[1]) {
+            if pair[0].partial_cmp(&pair[1]) != Some(std::cmp::Ordering::Less) {
                 return bad(format!(
                     "ring_radii must increase: r{} = {} >= r{} = {}",
                     j + 1,
@@ -571,7 +619,7 @@ impl WheelSection {
             .iter()
             .map(|&(z, r)| (z - zc).hypot(r - rc))
             .fold(f64::INFINITY, f64::min);
-        if !(nearest < 2e-3) {
+        if nearest.is_nan() || nearest >= 2e-3 {
             return bad(format!(
                 "contact_point ({zc}, {rc}) is {nearest:.4} m from the outline; it must lie on the tread"
             ));

@@ -1,0 +1,449 @@
+//! The `modal` and `wheel-sections` commands: the modal analysis of one wheel (thesis
+//! 3.5.2, 3.6; a genome or a user's outline file) written as a mode table (CSV, JSON),
+//! mode shapes reconstructed in 3D from their harmonic (legacy VTK for ParaView) and the
+//! receptances of Eq. 2.6 (CSV, SVG); and drawings of the parametric sections (Fig. 3.12).
+
+use crate::config::ConfigError;
+use crate::plot::{LineChart, Series};
+use crate::store::write_atomic;
+use anyhow::{Context, Result};
+use num_complex::Complex64;
+use quietwheel_core::axisymmetric::Material;
+use quietwheel_core::geometry::Outline;
+use quietwheel_core::wheel::modal::{ModalOptions, ModalSolution, WheelModel};
+use quietwheel_core::wheel::receptance::{WheelReceptance, wheel_receptance};
+use quietwheel_core::wheel::{SectionLandmarks, WheelGenes, WheelSection, WheelTemplate};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write;
+use std::path::Path;
+
+/// Options of the `modal` command (TOML); every table is optional.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModalConfig {
+    /// Fixed dimensions of the parametric section.
+    pub wheel: WheelTemplate,
+    pub modal: ModalOptions,
+    pub material: MaterialConfig,
+}
+
+/// Material (thesis 4.2: steel).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MaterialConfig {
+    pub youngs_modulus: f64,
+    pub poisson_ratio: f64,
+    pub density: f64,
+}
+
+impl Default for MaterialConfig {
+    fn default() -> Self {
+        let steel = Material::steel();
+        Self {
+            youngs_modulus: steel.youngs_modulus,
+            poisson_ratio: steel.poisson_ratio,
+            density: steel.density,
+        }
+    }
+}
+
+impl MaterialConfig {
+    pub fn to_material(&self) -> Result<Material, ConfigError> {
+        let bad = |field: &str, message: &str| ConfigError::Field {
+            field: format!("material.{field}"),
+            message: message.into(),
+        };
+        if !(self.youngs_modulus.is_finite() && self.youngs_modulus > 0.0) {
+            return Err(bad("youngs_modulus", "must be a finite modulus > 0 Pa"));
+        }
+        if !(self.poisson_ratio.is_finite() && (-0.99..0.499).contains(&self.poisson_ratio)) {
+            return Err(bad("poisson_ratio", "must lie in [-0.99, 0.499)"));
+        }
+        if !(self.density.is_finite() && self.density > 0.0) {
+            return Err(bad("density", "must be a finite density > 0 kg/m^3"));
+        }
+        Ok(Material {
+            youngs_modulus: self.youngs_modulus,
+            poisson_ratio: self.poisson_ratio,
+            density: self.density,
+        })
+    }
+}
+
+fn read(path: &Path) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+/// Reads and checks a modal config; errors name the field.
+pub fn load_modal_config(path: &Path) -> Result<ModalConfig, ConfigError> {
+    let config: ModalConfig = toml::from_str(&read(path)?).map_err(|e| ConfigError::Parse {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    config
+        .wheel
+        .validate()
+        .map_err(|message| ConfigError::Field {
+            field: "wheel".into(),
+            message,
+        })?;
+    config
+        .modal
+        .validate()
+        .map_err(|message| ConfigError::Field {
+            field: "modal".into(),
+            message,
+        })?;
+    config.material.to_material()?;
+    Ok(config)
+}
+
+/// Parses `x1,x2,x3,x4`.
+pub fn parse_genome(text: &str) -> Result<WheelGenes, ConfigError> {
+    let bad = |message: String| ConfigError::Field {
+        field: "--genome".into(),
+        message,
+    };
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| bad(format!("{text:?}: {e}; expected x1,x2,x3,x4 in m, m, -, m")))?;
+    WheelGenes::from_genome(&values).map_err(|e| bad(e.to_string()))
+}
+
+/// A user's section: an outline file and a landmarks file.
+pub fn load_section(outline: &Path, landmarks: &Path) -> Result<WheelSection, ConfigError> {
+    let parsed = Outline::parse(&read(outline)?).map_err(|e| ConfigError::Parse {
+        path: outline.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let marks: SectionLandmarks =
+        toml::from_str(&read(landmarks)?).map_err(|e| ConfigError::Parse {
+            path: landmarks.display().to_string(),
+            message: e.to_string(),
+        })?;
+    WheelSection::from_outline(parsed, &marks).map_err(|e| ConfigError::Field {
+        field: landmarks.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// Runs the modal analysis of `section` and writes the report into `dir`.
+pub fn write_modal_report(
+    section: &WheelSection,
+    config: &ModalConfig,
+    grid: &[f64],
+    vtk_slices: usize,
+    dir: &Path,
+) -> Result<ModalSolution> {
+    let material = config.material.to_material()?;
+    let model = WheelModel::new(section, &material, &config.modal)?;
+    let solution = model.solve()?;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    write_atomic(dir, "section.outline", section.outline.to_text().as_bytes())?;
+    write_atomic(
+        dir,
+        "landmarks.toml",
+        toml::to_string_pretty(&section.landmarks())?.as_bytes(),
+    )?;
+    write_atomic(dir, "modes.csv", modes_csv(&solution).as_bytes())?;
+    let quality = model.mesh.quality();
+    let summary = serde_json::json!({
+        "section": {
+            "wheel_radius_m": section.wheel_radius,
+            "mass_kg": material.density * section.volume(),
+            "ring_radii_m": section.ring_radii,
+            "contact_point_m": section.contact_point,
+        },
+        "mesh": {
+            "elements": quality.elements,
+            "nodes": quality.nodes,
+            "free_dofs": model.dofs(),
+            "min_angle_deg": quality.min_angle_deg,
+            "max_edge_m": quality.max_edge,
+            "min_jacobian_ratio": quality.min_jacobian_ratio,
+        },
+        "options": config.modal,
+        "timings_ms": {
+            "mesh": solution.timings.mesh.as_secs_f64() * 1e3,
+            "assembly": solution.timings.assembly.as_secs_f64() * 1e3,
+            "factorization": solution.timings.factorization.as_secs_f64() * 1e3,
+            "eigensolve": solution.timings.eigensolve.as_secs_f64() * 1e3,
+            "identification": solution.timings.identification.as_secs_f64() * 1e3,
+        },
+        "modes": solution.modes,
+    });
+    write_atomic(
+        dir,
+        "modes.json",
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    write_atomic(dir, "modes.vtk", &modes_vtk(&model, &solution, vtk_slices))?;
+    let receptance = wheel_receptance(&solution.modes, grid);
+    write_atomic(
+        dir,
+        "receptance_point.csv",
+        point_csv(&receptance).as_bytes(),
+    )?;
+    write_atomic(
+        dir,
+        "receptance_rings.csv",
+        rings_csv(&receptance).as_bytes(),
+    )?;
+    write_atomic(
+        dir,
+        "receptance.svg",
+        receptance_chart(&receptance).to_svg().as_bytes(),
+    )?;
+    write_atomic(
+        dir,
+        "section.svg",
+        crate::plot::sections_svg(
+            "Wheel cross-section",
+            &[("section", section.outline.polygon(0.5e-3))],
+        )
+        .as_bytes(),
+    )?;
+    Ok(solution)
+}
+
+fn modes_csv(solution: &ModalSolution) -> String {
+    let mut csv = String::from(
+        "number,nodal_diameters,nodal_circles,class,frequency_hz,damping_ratio,multiplicity,\
+contact_radial,contact_axial,contact_circumferential,contact_rotation,\
+ring1_axial,ring2_axial,ring3_axial,ring4_axial,ring5_axial,ring6_axial\n",
+    );
+    for m in &solution.modes {
+        let _ = write!(
+            csv,
+            "{},{},{},{},{},{},{},{},{},{},{}",
+            m.number,
+            m.nodal_diameters,
+            m.nodal_circles,
+            m.class.name(),
+            m.frequency_hz,
+            m.damping_ratio,
+            m.multiplicity,
+            m.contact.radial,
+            m.contact.axial,
+            m.contact.circumferential,
+            m.contact.rotation
+        );
+        for r in m.rings {
+            let _ = write!(csv, ",{r}");
+        }
+        csv.push('\n');
+    }
+    csv
+}
+
+const DIRECTIONS: [&str; 3] = ["radial", "axial", "circumferential"];
+
+fn point_csv(h: &WheelReceptance) -> String {
+    let mut csv = String::from("frequency_hz");
+    for j in DIRECTIONS {
+        for k in DIRECTIONS {
+            let _ = write!(csv, ",{j}_{k}_re,{j}_{k}_im");
+        }
+    }
+    csv.push('\n');
+    for (f, point) in h.frequencies_hz.iter().zip(&h.point) {
+        let _ = write!(csv, "{f}");
+        for row in point {
+            for value in row {
+                let _ = write!(csv, ",{},{}", value.re, value.im);
+            }
+        }
+        csv.push('\n');
+    }
+    csv
+}
+
+fn rings_csv(h: &WheelReceptance) -> String {
+    let mut csv = String::from("frequency_hz");
+    for ring in 1..=6 {
+        for k in DIRECTIONS {
+            let _ = write!(
+                csv,
+                ",ring{ring}_axial_per_{k}_re,ring{ring}_axial_per_{k}_im"
+            );
+        }
+    }
+    csv.push('\n');
+    for (f, rings) in h.frequencies_hz.iter().zip(&h.rings) {
+        let _ = write!(csv, "{f}");
+        for row in rings {
+            for value in row {
+                let _ = write!(csv, ",{},{}", value.re, value.im);
+            }
+        }
+        csv.push('\n');
+    }
+    csv
+}
+
+fn receptance_chart(h: &WheelReceptance) -> LineChart {
+    let db = |x: Complex64| 20.0 * x.norm().log10();
+    let series = |name: &str, j: usize, k: usize| Series {
+        name: name.into(),
+        points: h
+            .frequencies_hz
+            .iter()
+            .zip(&h.point)
+            .map(|(&f, p)| (f, db(p[j][k])))
+            .collect(),
+    };
+    LineChart {
+        title: "Wheel point receptance at the contact (Eq. 2.6)".into(),
+        x_label: "frequency [Hz]".into(),
+        y_label: "|H| [dB re 1 m/N]".into(),
+        log_x: true,
+        series: vec![
+            series("radial", 0, 0),
+            series("axial", 1, 1),
+            series("radial-axial", 0, 1),
+            series("circumferential", 2, 2),
+        ],
+    }
+}
+
+/// Legacy VTK (binary, big-endian) unstructured grid: the section's corner nodes revolved
+/// into `slices` wedges around the axis, one displacement vector array per mode (the cos
+/// twin, reconstructed from the section amplitudes and the harmonic).
+fn modes_vtk(model: &WheelModel, solution: &ModalSolution, slices: usize) -> Vec<u8> {
+    let mesh = &model.mesh;
+    let slices = slices.max(3);
+    let mut corner = vec![usize::MAX; mesh.nodes.len()];
+    let mut corners = Vec::new();
+    for el in &mesh.elements {
+        for &node in &el[..3] {
+            if corner[node] == usize::MAX {
+                corner[node] = corners.len();
+                corners.push(node);
+            }
+        }
+    }
+    let per_slice = corners.len();
+    let points = per_slice * slices;
+    let angle = |s: usize| 2.0 * std::f64::consts::PI * s as f64 / slices as f64;
+    let mut out = Vec::new();
+    out.extend_from_slice(
+        format!("# vtk DataFile Version 3.0\nquietwheel wheel modes\nBINARY\nDATASET UNSTRUCTURED_GRID\nPOINTS {points} float\n").as_bytes(),
+    );
+    let push = |out: &mut Vec<u8>, v: f64| out.extend_from_slice(&(v as f32).to_be_bytes());
+    for s in 0..slices {
+        let (sin, cos) = angle(s).sin_cos();
+        for &node in &corners {
+            let [z, r] = mesh.nodes[node];
+            push(&mut out, r * cos);
+            push(&mut out, r * sin);
+            push(&mut out, z);
+        }
+    }
+    let cells = mesh.elements.len() * slices;
+    out.extend_from_slice(format!("\nCELLS {cells} {}\n", cells * 7).as_bytes());
+    for s in 0..slices {
+        let next = (s + 1) % slices;
+        for el in &mesh.elements {
+            out.extend_from_slice(&6i32.to_be_bytes());
+            for base in [s, next] {
+                for &node in &el[..3] {
+                    out.extend_from_slice(
+                        &((base * per_slice + corner[node]) as i32).to_be_bytes(),
+                    );
+                }
+            }
+        }
+    }
+    out.extend_from_slice(format!("\nCELL_TYPES {cells}\n").as_bytes());
+    for _ in 0..cells {
+        out.extend_from_slice(&13i32.to_be_bytes());
+    }
+    out.extend_from_slice(format!("\nPOINT_DATA {points}\n").as_bytes());
+    for (mode, shape) in solution.modes.iter().zip(&solution.shapes) {
+        let n = f64::from(mode.nodal_diameters);
+        out.extend_from_slice(
+            format!(
+                "VECTORS mode_{:03}_n{}_m{}_{:.1}Hz float\n",
+                mode.number, mode.nodal_diameters, mode.nodal_circles, mode.frequency_hz
+            )
+            .as_bytes(),
+        );
+        for s in 0..slices {
+            let theta = angle(s);
+            let (sin, cos) = theta.sin_cos();
+            let (radial_factor, circumferential_factor) = if mode.nodal_diameters == 0 {
+                (1.0, 1.0)
+            } else {
+                ((n * theta).cos(), (n * theta).sin())
+            };
+            for &node in &corners {
+                let ur = shape[3 * node] * radial_factor;
+                let ut = shape[3 * node + 1] * circumferential_factor;
+                let uz = shape[3 * node + 2] * radial_factor;
+                push(&mut out, ur * cos - ut * sin);
+                push(&mut out, ur * sin + ut * cos);
+                push(&mut out, uz);
+            }
+        }
+        out.push(b'\n');
+    }
+    out
+}
+
+/// Writes the reference, lower-bound and upper-bound sections (Table 3.2, as Fig. 3.12)
+/// as outline files, a dimension table and a drawing.
+pub fn write_wheel_sections(template: &WheelTemplate, dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut table = String::from(
+        "design,x1_m,x2_m,x3,x4_m,mass_kg,area_m2,inner_tyre_radius_m,web_width_m,r1,r2,r3,r4,r5,r6,r7\n",
+    );
+    let mut drawn = Vec::new();
+    for (name, file, genes) in [
+        ("reference", "reference", WheelGenes::REFERENCE),
+        ("lower bounds", "lower_bounds", WheelGenes::LOWER),
+        ("upper bounds", "upper_bounds", WheelGenes::UPPER),
+    ] {
+        let section = template.build(&genes)?;
+        write_atomic(
+            dir,
+            &format!("{file}.outline"),
+            section.outline.to_text().as_bytes(),
+        )?;
+        let g = genes.to_genome();
+        let _ = write!(
+            table,
+            "{name},{},{},{},{},{:.2},{:.6},{},{},",
+            g[0],
+            g[1],
+            g[2],
+            g[3],
+            7850.0 * section.volume(),
+            section.outline.properties().area,
+            section.inner_tyre_radius,
+            section.web_width
+        );
+        let radii: Vec<String> = section
+            .ring_radii
+            .iter()
+            .map(|r| format!("{r:.4}"))
+            .collect();
+        let _ = writeln!(table, "{}", radii.join(","));
+        drawn.push((name, section.outline.polygon(0.5e-3)));
+    }
+    write_atomic(dir, "wheel_sections.csv", table.as_bytes())?;
+    write_atomic(
+        dir,
+        "wheel_sections.svg",
+        crate::plot::sections_svg(
+            "Wheel sections: reference and Table 3.2 bounds (z axial, r radial)",
+            &drawn,
+        )
+        .as_bytes(),
+    )?;
+    Ok(())
+}
