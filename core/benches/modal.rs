@@ -59,4 +59,25 @@ fn main() {
         factor[runs / 2],
         eigen[runs / 2]
     );
+    // Coarser meshes (the convergence study in docs/validation.md: within 0.05 % at 14 mm).
+    for h in [0.010, 0.014] {
+        let options = ModalOptions {
+            max_element_size: h,
+            ..ModalOptions::default()
+        };
+        let mut totals: Vec<f64> = (0..runs)
+            .map(|_| {
+                let start = Instant::now();
+                let model = WheelModel::new(&section, &Material::steel(), &options).expect("model");
+                model.solve().expect("modes");
+                start.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        totals.sort_by(f64::total_cmp);
+        println!(
+            "h = {} mm: total {:.1} ms (median of {runs})",
+            h * 1e3,
+            totals[runs / 2]
+        );
+    }
 }

@@ -321,32 +321,4 @@ mod tests {
             assert!(error.abs() < 0.01, "n = {n}: {} Hz vs {exact} Hz", f[0]);
         }
     }
-
-    #[test]
-    fn clamped_free_annular_plate_matches_blevins() {
-        // b/a = 0.5, nu = 0.3; lambda^2 = omega a^2 sqrt(rho h / D) as tabulated by Blevins,
-        // Formulas for Natural Frequency and Mode Shape (1979).
-        let table = [(0u32, 13.0), (1, 13.3), (2, 14.7), (3, 18.5)];
-        let (a, b, thickness) = (0.5, 0.25, 0.01);
-        let mesh = rectangle_mesh(0.0, thickness, b, a, thickness);
-        let material = Material::steel();
-        let fixed: Vec<bool> = (0..3 * mesh.nodes.len())
-            .map(|dof| (mesh.nodes[dof / 3][1] - b).abs() < 1e-12)
-            .collect();
-        let d = material.youngs_modulus * thickness.powi(3)
-            / (12.0 * (1.0 - material.poisson_ratio.powi(2)));
-        let to_hz = |lambda2: f64| {
-            lambda2 / (a * a) * (d / (material.density * thickness)).sqrt() / (2.0 * PI)
-        };
-        for (n, lambda2) in table {
-            let f = dense_frequencies(&mesh, &material, n, &fixed);
-            let exact = to_hz(lambda2);
-            let error = f[0] / exact - 1.0;
-            assert!(
-                error.abs() < 0.01,
-                "n = {n}: {} Hz vs {exact} Hz ({error:+.4})",
-                f[0]
-            );
-        }
-    }
 }

@@ -77,8 +77,8 @@ pub struct ModalOptions {
     pub max_harmonic: u32,
     pub modes: ModeSelection,
     pub damping: ModalDamping,
-    /// Axial amplitudes below this fraction of the face's largest are zero when nodal
-    /// circles are counted (tol_err of 3.6.3).
+    /// Axial amplitudes below this fraction of the face's largest motion are zero when
+    /// nodal circles are counted (tol_err of 3.6.3).
     pub nodal_tolerance: f64,
     /// Clamp the bore (3.5.2.2); unclamped only for checks.
     pub clamp_bore: bool,
@@ -637,12 +637,11 @@ impl WheelModel {
         let mut found: Vec<HarmonicModes> = Vec::with_capacity(harmonics as usize);
         let mut requested: Vec<usize> = vec![0; harmonics as usize];
         let weight = |n: u32| if n == 0 { 1 } else { 2 };
-        // First pass: a few modes per harmonic; then widen the harmonics whose highest
+        // First pass: a few modes per harmonic; then extend the harmonics whose highest
         // computed mode is still below the cut.
-        let initial = match self.options.modes {
-            ModeSelection::Lowest { count } => (count / (2 * harmonics as usize)).clamp(3, 8),
-            ModeSelection::Below { .. } => 4,
-        };
+        // Two per harmonic already give 2 + 4 N modes (counting pairs twice), enough for
+        // a first estimate of the cut; the resumable Lanczos runs then grow by two.
+        let initial = 2;
         let mut solvers = Vec::with_capacity(harmonics as usize);
         for n in 0..harmonics {
             requested[n as usize] = initial;
@@ -662,7 +661,7 @@ impl WheelModel {
                 let exhausted = h.eigenvalues.len() < requested[n as usize];
                 let highest = h.eigenvalues.last().copied().unwrap_or(f64::INFINITY);
                 if !exhausted && highest <= cut {
-                    let more = 2 * requested[n as usize];
+                    let more = requested[n as usize] + 2;
                     requested[n as usize] = more;
                     let (modes, e, steps) = self.extract(&mut solvers[n as usize], more)?;
                     timings.eigensolve += e;
@@ -751,8 +750,17 @@ impl WheelModel {
         };
         let rings = self.ring_probes.map(|p| p.value(axial));
         // Nodal circles: sign changes of the axial amplitude up the inner face.
+        // The tolerance is relative to the largest motion of the face in any direction,
+        // so the numerical noise of an axial amplitude that is zero throughout (torsion,
+        // in-plane modes) counts no circles.
         let face: Vec<f64> = self.face_probes.iter().map(|p| p.value(axial)).collect();
-        let largest = face.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let largest = self.face_probes.iter().fold(0.0f64, |m, p| {
+            let motion = (p.value(radial).powi(2)
+                + p.value(circumferential).powi(2)
+                + p.value(axial).powi(2))
+            .sqrt();
+            m.max(motion)
+        });
         let threshold = self.options.nodal_tolerance * largest;
         let mut nodal_circles = 0;
         let mut last_sign = 0.0;
@@ -807,6 +815,28 @@ mod tests {
             .unwrap()
     }
 
+    /// A small annular disc with rounded outer corners (curved quadratic edges), a few
+    /// hundred dofs: dense references stay cheap.
+    fn small_disc() -> WheelSection {
+        let outline = crate::geometry::Outline::from_corners(&[
+            (0.0, 0.1, 0.0),
+            (0.06, 0.1, 0.0),
+            (0.06, 0.3, 0.01),
+            (0.0, 0.3, 0.01),
+        ])
+        .unwrap();
+        WheelSection {
+            outline,
+            bore_radius: 0.1,
+            wheel_radius: 0.3,
+            inner_tyre_radius: 0.27,
+            tyre_width: 0.06,
+            web_width: 0.06,
+            ring_radii: [0.12, 0.15, 0.18, 0.21, 0.24, 0.27, 0.29],
+            contact_point: (0.035, 0.3),
+        }
+    }
+
     fn coarse(h: f64, max_harmonic: u32, modes: ModeSelection) -> ModalOptions {
         ModalOptions {
             max_element_size: h,
@@ -818,8 +848,9 @@ mod tests {
 
     #[test]
     fn sparse_lanczos_matches_the_dense_eigen_solution() {
-        let options = coarse(0.04, 12, ModeSelection::Lowest { count: 30 });
-        let model = WheelModel::new(&reference_section(), &Material::steel(), &options).unwrap();
+        let options = coarse(0.03, 12, ModeSelection::Lowest { count: 30 });
+        let model = WheelModel::new(&small_disc(), &Material::steel(), &options).unwrap();
+        assert!(model.dofs() < 800, "{}", model.dofs());
         let fixed: Vec<bool> = model.free.iter().map(Option::is_none).collect();
         for n in [0, 1, 2, 7] {
             let dense = dense_frequencies(&model.mesh, &model.material, n, &fixed);
@@ -849,24 +880,7 @@ mod tests {
             more_diameters: 0.0,
         };
         // A small annular disc keeps the full eigen-decomposition cheap.
-        let outline = crate::geometry::Outline::from_corners(&[
-            (0.0, 0.1, 0.0),
-            (0.06, 0.1, 0.0),
-            (0.06, 0.3, 0.01),
-            (0.0, 0.3, 0.01),
-        ])
-        .unwrap();
-        let section = WheelSection {
-            outline,
-            bore_radius: 0.1,
-            wheel_radius: 0.3,
-            inner_tyre_radius: 0.27,
-            tyre_width: 0.06,
-            web_width: 0.06,
-            ring_radii: [0.12, 0.15, 0.18, 0.21, 0.24, 0.27, 0.29],
-            contact_point: (0.035, 0.3),
-        };
-        let model = WheelModel::new(&section, &Material::steel(), &options).unwrap();
+        let model = WheelModel::new(&small_disc(), &Material::steel(), &options).unwrap();
         assert!(model.dofs() < 600, "{}", model.dofs());
         // Every mode of each harmonic.
         let mut modes = Vec::new();
@@ -1093,5 +1107,84 @@ mod tests {
             assert!(table[2][i].1 / f_fine - 1.0 < 5e-4, "mode {}", i + 1);
             assert!(table[3][i].1 / f_fine - 1.0 < 2e-4, "mode {}", i + 1);
         }
+    }
+
+    /// Item 6b through the whole pipeline (mesh, sparse solver, identification): a thin
+    /// annular plate, b/a = 0.5, clamped inside and free outside, against Blevins's
+    /// frequency parameters (reference CSV in `core/data`), within 1 %; each lowest mode
+    /// of n = 0..3 is found with zero nodal circles and axial motion.
+    #[test]
+    fn clamped_free_annular_plate_matches_blevins() {
+        let (a, b, thickness) = (0.5, 0.25, 0.01);
+        let outline = crate::geometry::Outline::from_corners(&[
+            (0.0, b, 0.0),
+            (thickness, b, 0.0),
+            (thickness, a, 0.0),
+            (0.0, a, 0.0),
+        ])
+        .unwrap();
+        let plate = WheelSection {
+            outline,
+            bore_radius: b,
+            wheel_radius: a,
+            inner_tyre_radius: 0.45,
+            tyre_width: thickness,
+            web_width: thickness,
+            ring_radii: [0.26, 0.3, 0.34, 0.38, 0.42, 0.45, 0.5],
+            contact_point: (0.5 * thickness, a),
+        };
+        let options = coarse(
+            thickness,
+            3,
+            ModeSelection::Below {
+                frequency_hz: 250.0,
+            },
+        );
+        let material = Material::steel();
+        let model = WheelModel::new(&plate, &material, &options).unwrap();
+        let solution = model.solve().unwrap();
+        let d = material.youngs_modulus * thickness.powi(3)
+            / (12.0 * (1.0 - material.poisson_ratio.powi(2)));
+        let to_hz = |lambda2: f64| {
+            lambda2 / (a * a) * (d / (material.density * thickness)).sqrt() / (2.0 * PI)
+        };
+        let table = include_str!("../../data/annular_plate_clamped_free.csv");
+        let mut checked = 0;
+        for line in table
+            .lines()
+            .filter(|l| !l.starts_with('#') && !l.starts_with("b_over_a"))
+        {
+            let fields: Vec<&str> = line.split(',').collect();
+            let (ratio, n, circles, lambda2): (f64, u32, usize, f64) = (
+                fields[0].parse().unwrap(),
+                fields[1].parse().unwrap(),
+                fields[2].parse().unwrap(),
+                fields[3].parse().unwrap(),
+            );
+            if (ratio - 0.5).abs() > 1e-9 || circles != 0 || n > 3 {
+                continue;
+            }
+            let exact = to_hz(lambda2);
+            let mode = solution
+                .modes
+                .iter()
+                .find(|m| m.nodal_diameters == n)
+                .unwrap();
+            let error = mode.frequency_hz / exact - 1.0;
+            eprintln!(
+                "| {n} | {lambda2} | {exact:.3} | {:.3} | {:+.3} % |",
+                mode.frequency_hz,
+                100.0 * error
+            );
+            assert!(
+                error.abs() < 0.01,
+                "n = {n}: {} vs {exact}",
+                mode.frequency_hz
+            );
+            assert_eq!(mode.nodal_circles, 0, "n = {n}");
+            assert_eq!(mode.class, ModeClass::Axial, "n = {n}");
+            checked += 1;
+        }
+        assert_eq!(checked, 4);
     }
 }

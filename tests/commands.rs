@@ -1,0 +1,186 @@
+//! The physics report commands as a user runs them: `modal` on a genome and on an
+//! outline file written by an earlier run, `wheel-sections`, and their errors (exit
+//! status 2 naming the flag or field).
+
+use quietwheel_tests::{binary, scratch};
+use std::process::Command;
+
+fn master(args: &[&str]) -> std::process::Output {
+    Command::new(binary("quietwheel-master"))
+        .args(args)
+        .output()
+        .expect("master binary runs")
+}
+
+#[test]
+fn modal_command_writes_the_report_and_reads_back_its_own_outline() {
+    let dir = scratch("modal-command");
+    let config = dir.join("coarse.toml");
+    std::fs::write(
+        &config,
+        "[modal]\nmax_element_size = 0.014\nmax_harmonic = 6\n\n[modal.modes.lowest]\ncount = 12\n",
+    )
+    .unwrap();
+    let out = dir.join("genome");
+    let run = master(&[
+        "modal",
+        "--genome",
+        "0.45,0.0427,0.0681,0.03",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--vtk-slices",
+        "12",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    for file in [
+        "modes.csv",
+        "modes.json",
+        "modes.vtk",
+        "receptance_point.csv",
+        "receptance_rings.csv",
+        "receptance.svg",
+        "section.svg",
+        "section.outline",
+        "landmarks.toml",
+    ] {
+        assert!(out.join(file).is_file(), "{file} missing");
+    }
+    let modes = std::fs::read_to_string(out.join("modes.csv")).unwrap();
+    let rows: Vec<&str> = modes.lines().skip(1).collect();
+    let counted: usize = rows
+        .iter()
+        .map(|r| r.split(',').nth(6).unwrap().parse::<usize>().unwrap())
+        .sum();
+    assert!(counted == 12 || counted == 13, "{counted}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("modes.json")).unwrap()).unwrap();
+    let mass = json["section"]["mass_kg"].as_f64().unwrap();
+    assert!((mass / 285.92 - 1.0).abs() < 0.01, "{mass}");
+    // 4951 frequencies of 9 complex point receptances.
+    let point = std::fs::read_to_string(out.join("receptance_point.csv")).unwrap();
+    assert_eq!(point.lines().count(), 1 + 4951);
+    let vtk = std::fs::read(out.join("modes.vtk")).unwrap();
+    assert!(vtk.starts_with(b"# vtk DataFile Version 3.0"));
+
+    // The written outline and landmarks are a user section; the result is the same.
+    let again = dir.join("outline");
+    let run = master(&[
+        "modal",
+        "--outline",
+        out.join("section.outline").to_str().unwrap(),
+        "--landmarks",
+        out.join("landmarks.toml").to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+        "--vtk-slices",
+        "12",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let first: Vec<f64> = frequencies(&modes);
+    let second = frequencies(&std::fs::read_to_string(again.join("modes.csv")).unwrap());
+    assert_eq!(first.len(), second.len());
+    for (a, b) in first.iter().zip(&second) {
+        assert!((a / b - 1.0).abs() < 1e-6, "{a} vs {b}");
+    }
+}
+
+fn frequencies(csv: &str) -> Vec<f64> {
+    csv.lines()
+        .skip(1)
+        .map(|r| r.split(',').nth(4).unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn wheel_sections_are_written() {
+    let out = scratch("wheel-sections");
+    let run = master(&["wheel-sections", "--out", out.to_str().unwrap()]);
+    assert!(run.status.success());
+    for file in [
+        "reference.outline",
+        "lower_bounds.outline",
+        "upper_bounds.outline",
+        "wheel_sections.csv",
+        "wheel_sections.svg",
+    ] {
+        assert!(out.join(file).is_file(), "{file} missing");
+    }
+}
+
+#[test]
+fn bad_modal_inputs_exit_with_status_2_naming_the_problem() {
+    let dir = scratch("modal-errors");
+    let bad_config = dir.join("bad.toml");
+    std::fs::write(&bad_config, "[modal]\nmax_element_size = -1.0\n").unwrap();
+    let unknown = dir.join("unknown.toml");
+    std::fs::write(&unknown, "[modal]\nelement = 0.01\n").unwrap();
+    let garbage = dir.join("garbage.outline");
+    std::fs::write(&garbage, "0 0\nnot a number\n").unwrap();
+    let landmarks = dir.join("landmarks.toml");
+    std::fs::write(&landmarks, "bore_radius = 0.06\n").unwrap();
+    let out = dir.join("out");
+    let out = out.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["modal", "--genome", "0.45,0.04", "--out", out],
+            "--genome",
+        ),
+        (
+            vec!["modal", "--genome", "0.15,0.0427,0.0681,0.03", "--out", out],
+            "leaves no web",
+        ),
+        (
+            vec!["modal", "--genome", "a,b,c,d", "--out", out],
+            "--genome",
+        ),
+        (
+            vec![
+                "modal",
+                "--config",
+                bad_config.to_str().unwrap(),
+                "--out",
+                out,
+            ],
+            "modal.max_element_size",
+        ),
+        (
+            vec!["modal", "--config", unknown.to_str().unwrap(), "--out", out],
+            "element",
+        ),
+        (
+            vec![
+                "modal",
+                "--outline",
+                garbage.to_str().unwrap(),
+                "--landmarks",
+                landmarks.to_str().unwrap(),
+                "--out",
+                out,
+            ],
+            "line 2",
+        ),
+        (
+            vec!["modal", "--vtk-slices", "1", "--out", out],
+            "--vtk-slices",
+        ),
+        (vec!["modal", "--max-hz=-5", "--out", out], "--max-hz"),
+    ];
+    for (args, needle) in cases {
+        let run = master(&args);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(needle), "{args:?}: {stderr}");
+    }
+}
