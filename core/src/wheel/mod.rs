@@ -2,6 +2,7 @@
 //! modal identification (3.5.2.2, 3.6), and the modal receptance (2.3.2, Eq. 2.6).
 
 pub mod modal;
+pub mod problem;
 pub mod receptance;
 pub mod section;
 
