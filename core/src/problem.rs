@@ -19,7 +19,7 @@ pub enum Problem {
     ConstrainedRastrigin(RastriginConfig),
     ConstrainedHimmelblau(HimmelblauConfig),
     /// The wheel section x1..x4 by its modal analysis (NF-max, Eq. 3.22).
-    WheelNaturalFrequencies(WheelProblemConfig),
+    WheelNaturalFrequencies(Box<WheelProblemConfig>),
 }
 
 /// Everything a worker needs to evaluate genomes of a run.
