@@ -106,7 +106,7 @@ impl EvaluationConfig {
                 Box::new(ConstrainedHimmelblau::new(self.genes.clone(), c.clone()))
             }
             Problem::WheelNaturalFrequencies(c) => {
-                Box::new(WheelNaturalFrequencies::new(c.clone()))
+                Box::new(WheelNaturalFrequencies::new(c.as_ref().clone()))
             }
         })
     }
