@@ -18,7 +18,7 @@
 //! decouple. Node coordinates follow the outline convention: `[axial z, radial r]`.
 //! Degrees of freedom are numbered `3 node + {0: U_r, 1: U_theta, 2: U_z}`.
 
-use crate::mesh::{Mesh, TRIANGLE_GAUSS_6};
+use crate::mesh::{MappedPoint, Mesh, TRIANGLE_GAUSS_6};
 use std::f64::consts::PI;
 
 /// Isotropic linear-elastic material.
@@ -93,6 +93,30 @@ impl ElementParts {
     }
 }
 
+/// Strain-displacement matrices at a mapped point: B = B0 + n B1 gives the strains
+/// (e_r, e_z, e_t, g_rz, g_rt, g_zt) of harmonic n from the element's 18 dofs.
+pub fn strain_matrices(mapped: &MappedPoint) -> ([[f64; 18]; 6], [[f64; 18]; 6]) {
+    let (shape, dz, dr) = (mapped.shape, mapped.d_first, mapped.d_second);
+    let r = mapped.point[1];
+    let mut b0 = [[0.0; 18]; 6];
+    let mut b1 = [[0.0; 18]; 6];
+    for a in 0..6 {
+        let (ur, ut, uz) = (3 * a, 3 * a + 1, 3 * a + 2);
+        let nr = shape[a] / r;
+        b0[0][ur] = dr[a];
+        b0[1][uz] = dz[a];
+        b0[2][ur] = nr;
+        b1[2][ut] = nr;
+        b0[3][ur] = dz[a];
+        b0[3][uz] = dr[a];
+        b0[4][ut] = dr[a] - nr;
+        b1[4][ur] = -nr;
+        b0[5][ut] = dz[a];
+        b1[5][uz] = -nr;
+    }
+    (b0, b1)
+}
+
 /// The harmonic-independent matrices of element `e` (6-point Gauss rule).
 pub fn element_parts(mesh: &Mesh, e: usize, material: &Material) -> ElementParts {
     let d = material.elasticity();
@@ -105,26 +129,9 @@ pub fn element_parts(mesh: &Mesh, e: usize, material: &Material) -> ElementParts
     for &(xi, eta, weight) in &TRIANGLE_GAUSS_6 {
         // Node coordinates are [z, r]: the first derivative is d/dz, the second d/dr.
         let mapped = mesh.map_point(e, xi, eta);
-        let (shape, dz, dr) = (mapped.shape, mapped.d_first, mapped.d_second);
-        let (r, det) = (mapped.point[1], mapped.jacobian);
+        let (shape, r, det) = (mapped.shape, mapped.point[1], mapped.jacobian);
         let w = weight * det.abs() * r;
-        // B0 (terms without n) and B1 (coefficients of n): 6 strains x 18 dofs.
-        let mut b0 = [[0.0; 18]; 6];
-        let mut b1 = [[0.0; 18]; 6];
-        for a in 0..6 {
-            let (ur, ut, uz) = (3 * a, 3 * a + 1, 3 * a + 2);
-            let nr = shape[a] / r;
-            b0[0][ur] = dr[a];
-            b0[1][uz] = dz[a];
-            b0[2][ur] = nr;
-            b1[2][ut] = nr;
-            b0[3][ur] = dz[a];
-            b0[3][uz] = dr[a];
-            b0[4][ut] = dr[a] - nr;
-            b1[4][ur] = -nr;
-            b0[5][ut] = dz[a];
-            b1[5][uz] = -nr;
-        }
+        let (b0, b1) = strain_matrices(&mapped);
         let product = |b: &[[f64; 18]; 6]| {
             let mut db = [[0.0; 18]; 6];
             for i in 0..6 {

@@ -165,7 +165,11 @@ impl SymmetricPattern {
             self.symbolic.as_ref(),
             Side::Lower,
             SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold:
+                    faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
+                ..Default::default()
+            },
         )
         .map_err(|e| SparseError::Factorization(format!("{e:?}")))?;
         Ok(CholeskyAnalysis {

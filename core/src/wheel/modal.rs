@@ -285,15 +285,20 @@ fn probe_on_edge(mesh: &Mesh, edge: [usize; 3], s: f64) -> BoundaryProbe {
     }
 }
 
-/// The point of the inner (smallest z) face at radius `radius`.
-fn inner_face_probe(mesh: &Mesh, edges: &[[usize; 3]], radius: f64) -> Option<BoundaryProbe> {
-    let mut best: Option<BoundaryProbe> = None;
+/// Every point of the boundary where coordinate `axis` (0: z, 1: r) equals `value`.
+pub fn boundary_crossings(
+    mesh: &Mesh,
+    edges: &[[usize; 3]],
+    axis: usize,
+    value: f64,
+) -> Vec<BoundaryProbe> {
+    let mut found = Vec::new();
     for &edge in edges {
-        let [ra, rm, rb] = edge.map(|i| mesh.nodes[i][1]);
-        // r(s) = rm + s (rb - ra) / 2 + s^2 (ra + rb - 2 rm) / 2 = radius.
-        let (a, b, c) = (0.5 * (ra + rb - 2.0 * rm), 0.5 * (rb - ra), rm - radius);
+        let [ca, cm, cb] = edge.map(|i| mesh.nodes[i][axis]);
+        // x(s) = cm + s (cb - ca) / 2 + s^2 (ca + cb - 2 cm) / 2 = value.
+        let (a, b, c) = (0.5 * (ca + cb - 2.0 * cm), 0.5 * (cb - ca), cm - value);
         let mut roots = Vec::with_capacity(2);
-        if a.abs() < 1e-14 * (ra.abs() + rb.abs()) {
+        if a.abs() < 1e-14 * (ca.abs() + cb.abs()) {
             if b != 0.0 {
                 roots.push(-c / b);
             } else if c == 0.0 {
@@ -313,14 +318,18 @@ fn inner_face_probe(mesh: &Mesh, edges: &[[usize; 3]], radius: f64) -> Option<Bo
         }
         for s in roots {
             if (-1.0 - 1e-9..=1.0 + 1e-9).contains(&s) {
-                let probe = probe_on_edge(mesh, edge, s.clamp(-1.0, 1.0));
-                if best.is_none_or(|b| probe.point.0 < b.point.0) {
-                    best = Some(probe);
-                }
+                found.push(probe_on_edge(mesh, edge, s.clamp(-1.0, 1.0)));
             }
         }
     }
-    best
+    found
+}
+
+/// The point of the inner (smallest z) face at radius `radius`.
+fn inner_face_probe(mesh: &Mesh, edges: &[[usize; 3]], radius: f64) -> Option<BoundaryProbe> {
+    boundary_crossings(mesh, edges, 1, radius)
+        .into_iter()
+        .min_by(|a, b| a.point.0.total_cmp(&b.point.0))
 }
 
 /// The boundary point nearest to `target`.
@@ -377,6 +386,8 @@ pub struct WheelModel {
     /// Nodes of the tyre (r >= inner tyre radius), for the mode class.
     pub tyre_nodes: Vec<usize>,
     pub timings: StageTimings,
+    /// Spectral shift of the factorizations (0 with a clamped bore).
+    shift: f64,
 }
 
 /// The modes of one harmonic.
@@ -400,6 +411,12 @@ pub struct ModalSolution {
     pub timings: StageTimings,
     /// Lanczos steps (shifted solves) in all.
     pub solves: usize,
+}
+
+/// Factorized harmonics of a wheel model, kept after the modal analysis so static load
+/// cases (the fatigue check) reuse them.
+pub struct Factorizations {
+    solvers: Vec<Option<HarmonicSolver>>,
 }
 
 /// A factorized harmonic and its resumable Lanczos run.
@@ -428,16 +445,37 @@ impl ShiftedPencil for Pencil<'_> {
     }
 }
 
-/// Shift [rad^2/s^2]: below every eigenvalue, so K - shift M is positive definite even
-/// for an unclamped wheel; (2 pi 10 Hz)^2 keeps the lowest wheel modes well separated.
-const SHIFT: f64 = -(2.0 * PI * 10.0) * (2.0 * PI * 10.0);
+/// Shift [rad^2/s^2] of a model that may have rigid-body modes (unclamped, or other
+/// supports): below every eigenvalue, so K - shift M is positive definite; the lowest wheel
+/// modes stay well separated. A clamped bore makes K itself positive definite: shift 0, and
+/// the factorization of K then serves the static load cases directly.
+const UNSUPPORTED_SHIFT: f64 = -(2.0 * PI * 10.0) * (2.0 * PI * 10.0);
 
 impl WheelModel {
-    /// Meshes the section and assembles the harmonic-independent matrices.
+    /// Meshes the section and assembles the harmonic-independent matrices; the bore is
+    /// clamped when the options say so.
     pub fn new(
         section: &WheelSection,
         material: &Material,
         options: &ModalOptions,
+    ) -> Result<Self, ModalError> {
+        let bore = section.bore_radius + 1e-9 * section.wheel_radius.max(1.0);
+        let clamp = options.clamp_bore;
+        let mut model =
+            Self::with_constraints(section, material, options, |[_, r]| [clamp && r <= bore; 3])?;
+        if clamp {
+            model.shift = 0.0;
+        }
+        Ok(model)
+    }
+
+    /// As [`Self::new`] with other supports: `fixed([z, r])` says which of the node's
+    /// (U_r, U_theta, U_z) are held (validation cases such as a symmetry plane).
+    pub fn with_constraints(
+        section: &WheelSection,
+        material: &Material,
+        options: &ModalOptions,
+        fixed: impl Fn([f64; 2]) -> [bool; 3],
     ) -> Result<Self, ModalError> {
         options.validate().map_err(ModalError::Options)?;
         section
@@ -458,9 +496,8 @@ impl WheelModel {
         let mut free = Vec::with_capacity(3 * mesh.nodes.len());
         let mut next = 0;
         for node in &mesh.nodes {
-            let clamped = options.clamp_bore && node[1] <= section.bore_radius + tolerance;
-            for _ in 0..3 {
-                if clamped {
+            for held in fixed(*node) {
+                if held {
                     free.push(None);
                 } else {
                     free.push(Some(next));
@@ -530,6 +567,7 @@ impl WheelModel {
             face_probes,
             tyre_nodes,
             timings,
+            shift: UNSUPPORTED_SHIFT,
         })
     }
 
@@ -557,7 +595,7 @@ impl WheelModel {
         let shifted: Vec<f64> = (0..mass.len())
             .map(|p| {
                 c * (self.k_parts[0][p] + n * self.k_parts[1][p] + n * n * self.k_parts[2][p])
-                    - SHIFT * mass[p]
+                    - self.shift * mass[p]
             })
             .collect();
         let factor = self.pattern.factorize(&self.analysis, &shifted)?;
@@ -566,7 +604,7 @@ impl WheelModel {
                 harmonic,
                 factor,
                 mass,
-                lanczos: Lanczos::new(SHIFT, LanczosOptions::default()),
+                lanczos: Lanczos::new(self.shift, LanczosOptions::default()),
             },
             start.elapsed(),
         ))
@@ -631,6 +669,11 @@ impl WheelModel {
 
     /// Solves every harmonic and identifies the selected modes.
     pub fn solve(&self) -> Result<ModalSolution, ModalError> {
+        Ok(self.solve_keeping_factors()?.0)
+    }
+
+    /// As [`Self::solve`], also returning the factorized harmonics for static solves.
+    pub fn solve_keeping_factors(&self) -> Result<(ModalSolution, Factorizations), ModalError> {
         let mut timings = self.timings;
         let mut solves = 0;
         let harmonics = self.options.max_harmonic + 1;
@@ -708,12 +751,119 @@ impl WheelModel {
             number += weight(n);
         }
         timings.identification += start.elapsed();
-        Ok(ModalSolution {
-            modes,
-            shapes,
-            timings,
-            solves,
-        })
+        Ok((
+            ModalSolution {
+                modes,
+                shapes,
+                timings,
+                solves,
+            },
+            Factorizations {
+                solvers: solvers.into_iter().map(Some).collect(),
+            },
+        ))
+    }
+
+    /// No factorized harmonic yet (for static solves without a modal analysis).
+    pub fn no_factorizations(&self) -> Factorizations {
+        Factorizations {
+            solvers: Vec::new(),
+        }
+    }
+
+    /// Static displacements of harmonic `harmonic` for the load columns `loads` (full
+    /// dof vectors, column after column; the generalised forces of the cos family, see
+    /// `crate::wheel::fatigue`), returned as full dof vectors (clamped dofs zero). Uses
+    /// the factorization of the modal analysis, of K itself for a clamped bore; for other
+    /// supports it is `A = K - sigma M` with sigma < 0 and the iteration
+    /// `u <- A^-1 (f - sigma M u)` converges by the factor |sigma| / (lambda_1 - sigma)
+    /// per step.
+    pub fn static_displacements(
+        &self,
+        factors: &mut Factorizations,
+        harmonic: u32,
+        loads: &[Vec<f64>],
+    ) -> Result<Vec<Vec<f64>>, ModalError> {
+        let index = harmonic as usize;
+        if factors.solvers.len() <= index {
+            factors.solvers.resize_with(index + 1, || None);
+        }
+        if factors.solvers[index].is_none() {
+            factors.solvers[index] = Some(self.harmonic_solver(harmonic)?.0);
+        }
+        let solver = factors.solvers[index].as_ref().expect("factorized above");
+        let dim = self.dofs();
+        let columns = loads.len();
+        // All load columns together: the triangular solves handle several at once.
+        let mut f = vec![0.0; dim * columns];
+        for (c, load) in loads.iter().enumerate() {
+            for (d, slot) in self.free.iter().enumerate() {
+                if let Some(i) = slot {
+                    f[c * dim + i] = load[d];
+                }
+            }
+        }
+        let mut u = f.clone();
+        solver.factor.solve_in_place(&mut u);
+        let mut mu = vec![0.0; dim];
+        let iterations = if self.shift == 0.0 { 0 } else { 60 };
+        for _ in 0..iterations {
+            let mut next = f.clone();
+            for c in 0..columns {
+                self.pattern
+                    .multiply(&solver.mass, &u[c * dim..(c + 1) * dim], &mut mu);
+                for (x, m) in next[c * dim..(c + 1) * dim].iter_mut().zip(&mu) {
+                    *x -= self.shift * m;
+                }
+            }
+            solver.factor.solve_in_place(&mut next);
+            let change = next
+                .iter()
+                .zip(&u)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt();
+            let size = next.iter().map(|a| a * a).sum::<f64>().sqrt();
+            u = next;
+            if change <= 1e-11 * size {
+                break;
+            }
+        }
+        let results = (0..columns)
+            .map(|c| {
+                let mut full = vec![0.0; self.free.len()];
+                for (d, slot) in self.free.iter().enumerate() {
+                    if let Some(i) = slot {
+                        full[d] = u[c * dim + i];
+                    }
+                }
+                full
+            })
+            .collect();
+        Ok(results)
+    }
+
+    /// The full (unconstrained) stiffness of harmonic `harmonic` times `u`, for reactions:
+    /// `K u - f` at the clamped dofs. Only entries between free dofs are stored, so this
+    /// assembles the element contributions directly.
+    pub fn full_stiffness_product(&self, harmonic: u32, u: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; u.len()];
+        for e in 0..self.mesh.elements.len() {
+            let (k, _) = crate::axisymmetric::element_parts(&self.mesh, e, &self.material)
+                .matrices(harmonic);
+            let dofs: Vec<usize> = self.mesh.elements[e]
+                .iter()
+                .flat_map(|&node| (0..3).map(move |d| 3 * node + d))
+                .collect();
+            for i in 0..18 {
+                let mut sum = 0.0;
+                for j in 0..18 {
+                    sum += k[i][j] * u[dofs[j]];
+                }
+                y[dofs[i]] += sum;
+            }
+        }
+        y
     }
 
     /// The eigenvalue up to which modes are wanted, from what has been found so far.
@@ -828,6 +978,7 @@ mod tests {
         WheelSection {
             outline,
             bore_radius: 0.1,
+            hub_radius: 0.12,
             wheel_radius: 0.3,
             inner_tyre_radius: 0.27,
             tyre_width: 0.06,
@@ -1126,6 +1277,7 @@ mod tests {
         let plate = WheelSection {
             outline,
             bore_radius: b,
+            hub_radius: 0.26,
             wheel_radius: a,
             inner_tyre_radius: 0.45,
             tyre_width: thickness,

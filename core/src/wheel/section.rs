@@ -190,6 +190,9 @@ pub struct WheelSection {
     pub outline: Outline,
     /// Bore radius: nodes at this radius are clamped.
     pub bore_radius: f64,
+    /// Outer radius of the hub: the web (with its fillets) lies between this radius and
+    /// the inner tyre radius; the fatigue criterion is evaluated there.
+    pub hub_radius: f64,
     /// Wheel radius r_w.
     pub wheel_radius: f64,
     /// Inner tyre radius r_int (= r6).
@@ -211,6 +214,7 @@ pub struct WheelSection {
 #[serde(deny_unknown_fields)]
 pub struct SectionLandmarks {
     pub bore_radius: f64,
+    pub hub_radius: f64,
     pub wheel_radius: f64,
     pub inner_tyre_radius: f64,
     pub tyre_width: f64,
@@ -228,6 +232,7 @@ impl WheelSection {
         let section = Self {
             outline,
             bore_radius: landmarks.bore_radius,
+            hub_radius: landmarks.hub_radius,
             wheel_radius: landmarks.wheel_radius,
             inner_tyre_radius: landmarks.inner_tyre_radius,
             tyre_width: landmarks.tyre_width,
@@ -243,6 +248,7 @@ impl WheelSection {
     pub fn landmarks(&self) -> SectionLandmarks {
         SectionLandmarks {
             bore_radius: self.bore_radius,
+            hub_radius: self.hub_radius,
             wheel_radius: self.wheel_radius,
             inner_tyre_radius: self.inner_tyre_radius,
             tyre_width: self.tyre_width,
@@ -533,6 +539,7 @@ impl WheelTemplate {
         let section = WheelSection {
             outline,
             bore_radius: t.bore_radius,
+            hub_radius: t.hub_outer_radius,
             wheel_radius: x1,
             inner_tyre_radius: r_int,
             tyre_width: t.tyre_width,
@@ -586,6 +593,12 @@ impl WheelSection {
             return bad(format!(
                 "bore_radius = {} differs from the outline's smallest radius {r_min}",
                 self.bore_radius
+            ));
+        }
+        if !(self.hub_radius > self.bore_radius && self.hub_radius < self.inner_tyre_radius) {
+            return bad(format!(
+                "hub_radius = {} must lie between bore_radius ({}) and inner_tyre_radius ({})",
+                self.hub_radius, self.bore_radius, self.inner_tyre_radius
             ));
         }
         for (j, pair) in self.ring_radii.windows(2).enumerate() {
