@@ -1,6 +1,6 @@
 //! The physics report commands as a user runs them: `modal` on a genome and on an
-//! outline file written by an earlier run, `wheel-sections`, and their errors (exit
-//! status 2 naming the flag or field).
+//! outline file written by an earlier run, `fatigue`, `wheel-sections`, and their errors
+//! (exit status 2 naming the flag or field).
 
 use quietwheel_tests::{binary, scratch};
 use std::process::Command;
@@ -101,6 +101,65 @@ fn frequencies(csv: &str) -> Vec<f64> {
         .skip(1)
         .map(|r| r.split(',').nth(4).unwrap().parse().unwrap())
         .collect()
+}
+
+#[test]
+fn fatigue_command_writes_the_check_and_its_maps() {
+    let dir = scratch("fatigue-command");
+    let config = dir.join("coarse.toml");
+    std::fs::write(&config, "[modal]\nmax_element_size = 0.014\n").unwrap();
+    let out = dir.join("out");
+    let run = master(&[
+        "fatigue",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("fatigue.json")).unwrap()).unwrap();
+    let margin = json["margin"].as_f64().unwrap();
+    assert!(
+        json["feasible"].as_bool().unwrap() && margin > 1.0,
+        "{json}"
+    );
+    let range = json["max_stress_range_mpa"].as_f64().unwrap();
+    assert!((range * margin - 360.0).abs() < 1e-6 * 360.0);
+    for file in ["stress_range.csv", "stress_range.svg", "stress_range.vtk"] {
+        assert!(out.join(file).is_file(), "{file} missing");
+    }
+    // A stricter permissible range makes the same wheel fail; the command still reports.
+    let strict = dir.join("strict.toml");
+    std::fs::write(
+        &strict,
+        "[modal]\nmax_element_size = 0.014\n\n[fatigue]\npermissible_range = 2.9e8\n",
+    )
+    .unwrap();
+    let run = master(&[
+        "fatigue",
+        "--config",
+        strict.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(run.status.success());
+    assert!(String::from_utf8_lossy(&run.stdout).contains("FAILS"));
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[fatigue]\nangles = 2\n").unwrap();
+    let run = master(&[
+        "fatigue",
+        "--config",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("fatigue.angles"));
 }
 
 #[test]

@@ -100,6 +100,21 @@ enum Command {
         #[arg(long, default_value_t = 36)]
         vtk_slices: usize,
     },
+    /// EN 13979-1 fatigue check of one wheel: summary (JSON), stress range per node (CSV),
+    /// maps of the section (SVG, VTK). Exit status 0 whether or not the wheel passes.
+    Fatigue {
+        #[arg(long, conflicts_with_all = ["outline", "landmarks"])]
+        genome: Option<String>,
+        #[arg(long, requires = "landmarks")]
+        outline: Option<PathBuf>,
+        #[arg(long, requires = "outline")]
+        landmarks: Option<PathBuf>,
+        /// Wheel template, modal options (mesh), material and fatigue options (TOML).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        #[arg(long, default_value = "fatigue")]
+        out: PathBuf,
+    },
     /// Print the default modal config (wheel template, modal options, material).
     DefaultModalConfig,
     /// Write the reference and Table 3.2 bound sections (outline files, table, drawing).
@@ -222,19 +237,12 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
                 }
                 .into());
             }
-            let section = match (&outline, &landmarks) {
-                (Some(outline), Some(landmarks)) => wheel_report::load_section(outline, landmarks)?,
-                _ => {
-                    let genes = match &genome {
-                        Some(text) => wheel_report::parse_genome(text)?,
-                        None => quietwheel_core::wheel::WheelGenes::REFERENCE,
-                    };
-                    config.wheel.build(&genes).map_err(|e| ConfigError::Field {
-                        field: "--genome".into(),
-                        message: e.to_string(),
-                    })?
-                }
-            };
+            let section = wheel_section(
+                &config,
+                genome.as_deref(),
+                outline.as_deref(),
+                landmarks.as_deref(),
+            )?;
             let grid = track_report::frequency_grid(min_hz, max_hz, step_hz)?;
             let solution =
                 wheel_report::write_modal_report(&section, &config, &grid, vtk_slices, &out)?;
@@ -244,6 +252,34 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
                 solution.modes.last().map_or(0.0, |m| m.frequency_hz),
                 out.display(),
                 solution.timings.total().as_secs_f64() * 1e3
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Fatigue {
+            genome,
+            outline,
+            landmarks,
+            config,
+            out,
+        } => {
+            let config = match &config {
+                Some(path) => wheel_report::load_modal_config(path)?,
+                None => wheel_report::ModalConfig::default(),
+            };
+            let section = wheel_section(
+                &config,
+                genome.as_deref(),
+                outline.as_deref(),
+                landmarks.as_deref(),
+            )?;
+            let result = wheel_report::write_fatigue_report(&section, &config, &out)?;
+            println!(
+                "largest stress range {:.1} MPa (permissible {:.0} MPa): margin {:.3}, {}; report in {}",
+                result.max_range / 1e6,
+                result.permissible_range / 1e6,
+                result.margin,
+                if result.feasible { "passes" } else { "FAILS" },
+                out.display()
             );
             Ok(ExitCode::SUCCESS)
         }
@@ -292,6 +328,29 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+/// The wheel of a `modal` or `fatigue` command: an outline with landmarks, or a genome
+/// (default: the thesis's reference).
+fn wheel_section(
+    config: &wheel_report::ModalConfig,
+    genome: Option<&str>,
+    outline: Option<&Path>,
+    landmarks: Option<&Path>,
+) -> anyhow::Result<quietwheel_core::wheel::WheelSection> {
+    Ok(match (outline, landmarks) {
+        (Some(outline), Some(landmarks)) => wheel_report::load_section(outline, landmarks)?,
+        _ => {
+            let genes = match genome {
+                Some(text) => wheel_report::parse_genome(text)?,
+                None => quietwheel_core::wheel::WheelGenes::REFERENCE,
+            };
+            config.wheel.build(&genes).map_err(|e| ConfigError::Field {
+                field: "--genome".into(),
+                message: e.to_string(),
+            })?
+        }
+    })
 }
 
 fn drive(

@@ -1,7 +1,9 @@
-//! The `modal` and `wheel-sections` commands: the modal analysis of one wheel (thesis
-//! 3.5.2, 3.6; a genome or a user's outline file) written as a mode table (CSV, JSON),
-//! mode shapes reconstructed in 3D from their harmonic (legacy VTK for ParaView) and the
-//! receptances of Eq. 2.6 (CSV, SVG); and drawings of the parametric sections (Fig. 3.12).
+//! The `modal`, `fatigue` and `wheel-sections` commands: the modal analysis of one wheel
+//! (thesis 3.5.2, 3.6; a genome or a user's outline file) written as a mode table (CSV,
+//! JSON), mode shapes reconstructed in 3D from their harmonic (legacy VTK for ParaView)
+//! and the receptances of Eq. 2.6 (CSV, SVG); its EN 13979-1 fatigue check (3.4) as a
+//! summary (JSON), the stress range per node (CSV) and maps of the section (SVG, VTK); and
+//! drawings of the parametric sections (Fig. 3.12).
 
 use crate::config::ConfigError;
 use crate::plot::{LineChart, Series};
@@ -10,6 +12,7 @@ use anyhow::{Context, Result};
 use num_complex::Complex64;
 use quietwheel_core::axisymmetric::Material;
 use quietwheel_core::geometry::Outline;
+use quietwheel_core::wheel::fatigue::{FatigueConfig, FatigueResult, fatigue_check};
 use quietwheel_core::wheel::modal::{ModalOptions, ModalSolution, WheelModel};
 use quietwheel_core::wheel::receptance::{WheelReceptance, wheel_receptance};
 use quietwheel_core::wheel::{SectionLandmarks, WheelGenes, WheelSection, WheelTemplate};
@@ -25,6 +28,8 @@ pub struct ModalConfig {
     pub wheel: WheelTemplate,
     pub modal: ModalOptions,
     pub material: MaterialConfig,
+    /// The EN 13979-1 check of the `fatigue` command.
+    pub fatigue: FatigueConfig,
 }
 
 /// Material (thesis 4.2: steel).
@@ -98,6 +103,13 @@ pub fn load_modal_config(path: &Path) -> Result<ModalConfig, ConfigError> {
             message,
         })?;
     config.material.to_material()?;
+    config
+        .fatigue
+        .validate()
+        .map_err(|message| ConfigError::Field {
+            field: "fatigue".into(),
+            message,
+        })?;
     Ok(config)
 }
 
@@ -446,4 +458,240 @@ pub fn write_wheel_sections(template: &WheelTemplate, dir: &Path) -> Result<()> 
         .as_bytes(),
     )?;
     Ok(())
+}
+
+/// Runs the fatigue check of `section` and writes the report into `dir`.
+pub fn write_fatigue_report(
+    section: &WheelSection,
+    config: &ModalConfig,
+    dir: &Path,
+) -> Result<FatigueResult> {
+    let material = config.material.to_material()?;
+    let model = WheelModel::new(section, &material, &config.modal)?;
+    let mut factors = model.no_factorizations();
+    let result = fatigue_check(&model, &mut factors, &config.fatigue)?;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    write_atomic(dir, "section.outline", section.outline.to_text().as_bytes())?;
+    write_atomic(
+        dir,
+        "landmarks.toml",
+        toml::to_string_pretty(&section.landmarks())?.as_bytes(),
+    )?;
+    let c = &result.critical;
+    let summary = serde_json::json!({
+        "feasible": result.feasible,
+        "max_stress_range_mpa": result.max_range / 1e6,
+        "permissible_range_mpa": result.permissible_range / 1e6,
+        "margin": result.margin,
+        "critical": {
+            "z_m": c.point.0,
+            "r_m": c.point.1,
+            "sigma_max_mpa": c.sigma_max / 1e6,
+            "sigma_min_mpa": c.sigma_min / 1e6,
+            "case": config.fatigue.cases[c.case].name,
+            "angle_deg": c.angle_deg,
+        },
+        "config": config.fatigue,
+        "mesh_elements": model.mesh.elements.len(),
+    });
+    write_atomic(
+        dir,
+        "fatigue.json",
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    let mut csv = String::from("node,z_m,r_m,sigma_max_pa,sigma_min_pa,range_pa,case,angle_deg\n");
+    for n in &result.nodes {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{}",
+            n.node,
+            n.point.0,
+            n.point.1,
+            n.sigma_max,
+            n.sigma_min,
+            n.range,
+            config.fatigue.cases[n.case].name,
+            n.angle_deg
+        );
+    }
+    write_atomic(dir, "stress_range.csv", csv.as_bytes())?;
+    write_atomic(
+        dir,
+        "stress_range.svg",
+        stress_map_svg(&model, &result).as_bytes(),
+    )?;
+    write_atomic(
+        dir,
+        "stress_range.vtk",
+        stress_map_vtk(&model, &result).as_bytes(),
+    )?;
+    Ok(result)
+}
+
+/// Range per mesh node (NaN outside the evaluated web).
+fn node_ranges(model: &WheelModel, result: &FatigueResult) -> Vec<f64> {
+    let mut range = vec![f64::NAN; model.mesh.nodes.len()];
+    for n in &result.nodes {
+        range[n.node] = n.range;
+    }
+    range
+}
+
+/// Colour of a value in [0, 1]: blue, cyan, green, yellow, red.
+fn colour(t: f64) -> String {
+    let t = t.clamp(0.0, 1.0);
+    let stops = [
+        (0.0, (49, 54, 149)),
+        (0.25, (69, 117, 180)),
+        (0.5, (116, 173, 209)),
+        (0.75, (244, 109, 67)),
+        (1.0, (165, 0, 38)),
+    ];
+    for pair in stops.windows(2) {
+        let ((t0, c0), (t1, c1)) = (pair[0], pair[1]);
+        if t <= t1 {
+            let f = (t - t0) / (t1 - t0);
+            let mix = |a: i32, b: i32| (f64::from(a) + f * f64::from(b - a)).round() as i32;
+            return format!(
+                "rgb({},{},{})",
+                mix(c0.0, c1.0),
+                mix(c0.1, c1.1),
+                mix(c0.2, c1.2)
+            );
+        }
+    }
+    "rgb(165,0,38)".into()
+}
+
+/// The section's elements coloured by the stress range (grey outside the web), with the
+/// critical node marked.
+fn stress_map_svg(model: &WheelModel, result: &FatigueResult) -> String {
+    let mesh = &model.mesh;
+    let range = node_ranges(model, result);
+    let (mut z0, mut z1, mut r0, mut r1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &[z, r] in &mesh.nodes {
+        z0 = z0.min(z);
+        z1 = z1.max(z);
+        r0 = r0.min(r);
+        r1 = r1.max(r);
+    }
+    let scale = 560.0 / (r1 - r0).max(z1 - z0);
+    let (margin, legend) = (40.0, 180.0);
+    let width = (z1 - z0) * scale + 2.0 * margin + legend;
+    let height = (r1 - r0) * scale + 2.0 * margin + 30.0;
+    let x = |z: f64| margin + (z - z0) * scale;
+    let y = |r: f64| margin + 30.0 + (r1 - r) * scale;
+    let top = result.max_range.max(f64::MIN_POSITIVE);
+    let mut svg = String::new();
+    let _ = writeln!(
+        svg,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.0} {height:.0}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let _ = writeln!(
+        svg,
+        r#"<text x="{margin}" y="24" font-size="15">EN 13979-1 stress range (max {:.1} MPa, margin {:.3})</text>"#,
+        result.max_range / 1e6,
+        result.margin
+    );
+    for el in &mesh.elements {
+        let values: Vec<f64> = el[..3].iter().map(|&i| range[i]).collect();
+        let fill = if values.iter().all(|v| v.is_finite()) {
+            colour(values.iter().sum::<f64>() / 3.0 / top)
+        } else {
+            "rgb(215,215,215)".into()
+        };
+        let points: Vec<String> = el[..3]
+            .iter()
+            .map(|&i| format!("{:.2},{:.2}", x(mesh.nodes[i][0]), y(mesh.nodes[i][1])))
+            .collect();
+        let _ = writeln!(
+            svg,
+            r#"<polygon points="{}" fill="{fill}" stroke="{fill}" stroke-width="0.3"/>"#,
+            points.join(" ")
+        );
+    }
+    let (cz, cr) = result.critical.point;
+    let _ = writeln!(
+        svg,
+        r#"<circle cx="{:.2}" cy="{:.2}" r="5" fill="none" stroke="black" stroke-width="1.5"/>"#,
+        x(cz),
+        y(cr)
+    );
+    let lx = width - legend + 20.0;
+    for k in 0..=10 {
+        let t = f64::from(k) / 10.0;
+        let _ = writeln!(
+            svg,
+            r#"<rect x="{lx:.1}" y="{:.1}" width="18" height="20" fill="{}"/><text x="{:.1}" y="{:.1}">{:.0} MPa</text>"#,
+            margin + 30.0 + (10 - k) as f64 * 20.0,
+            colour(t),
+            lx + 24.0,
+            margin + 45.0 + (10 - k) as f64 * 20.0,
+            t * top / 1e6
+        );
+    }
+    let _ = writeln!(
+        svg,
+        r#"<text x="{lx:.1}" y="{:.1}">grey: not evaluated</text><text x="{lx:.1}" y="{:.1}">circle: critical node</text>"#,
+        margin + 280.0,
+        margin + 296.0
+    );
+    svg.push_str("</svg>\n");
+    svg
+}
+
+/// Legacy VTK (ASCII) of the section in the (z, r) plane with the stress range and its
+/// parts as point data (zero outside the evaluated web, flagged by `evaluated`).
+fn stress_map_vtk(model: &WheelModel, result: &FatigueResult) -> String {
+    let mesh = &model.mesh;
+    let mut fields = vec![[0.0f64; 4]; mesh.nodes.len()];
+    for n in &result.nodes {
+        fields[n.node] = [n.range, n.sigma_max, n.sigma_min, 1.0];
+    }
+    let mut vtk = format!(
+        "# vtk DataFile Version 3.0\nquietwheel EN 13979-1 stress range (x = z axial, y = r radial)\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n",
+        mesh.nodes.len()
+    );
+    for &[z, r] in &mesh.nodes {
+        let _ = writeln!(vtk, "{z} {r} 0");
+    }
+    let _ = writeln!(
+        vtk,
+        "CELLS {} {}",
+        mesh.elements.len(),
+        7 * mesh.elements.len()
+    );
+    for el in &mesh.elements {
+        let _ = writeln!(
+            vtk,
+            "6 {} {} {} {} {} {}",
+            el[0], el[1], el[2], el[3], el[4], el[5]
+        );
+    }
+    let _ = writeln!(vtk, "CELL_TYPES {}", mesh.elements.len());
+    for _ in &mesh.elements {
+        vtk.push_str("22\n");
+    }
+    let _ = writeln!(vtk, "POINT_DATA {}", mesh.nodes.len());
+    for (k, name) in [
+        "stress_range_pa",
+        "sigma_max_pa",
+        "sigma_min_pa",
+        "evaluated",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let _ = writeln!(vtk, "SCALARS {name} double 1\nLOOKUP_TABLE default");
+        for f in &fields {
+            let _ = writeln!(vtk, "{}", f[k]);
+        }
+    }
+    vtk
 }

@@ -2,18 +2,21 @@
 //! genome x1..x4 (3.5.2.1) -> section -> modal analysis (3.5.2.2, 3.6) -> the NF-max
 //! objective of Eq. 3.22, `Obj_NF = 1 / mean of the N_m natural frequencies` (each pair of
 //! an n >= 1 mode counted twice, as the thesis's 3D mode count does), with the mean
-//! frequency and the mass also recorded. A genome that gives no buildable wheel is
-//! infeasible with the reason. The fatigue constraint and the sound power objectives join
-//! this evaluator when they exist.
+//! frequency, the mass and the EN 13979-1 fatigue margin also recorded. The fatigue check
+//! (3.4) is the death penalty: a wheel whose largest stress range reaches the permissible
+//! range is infeasible, as is a genome that gives no buildable wheel. The sound power
+//! objectives join this evaluator when they exist.
 
 use crate::axisymmetric::Material;
 use crate::evaluation::{Evaluator, Outcome};
+use crate::wheel::fatigue::{FatigueConfig, fatigue_check};
 use crate::wheel::modal::{ModalOptions, WheelModel};
 use crate::wheel::section::{WheelError, WheelGenes, WheelTemplate};
 use serde::{Deserialize, Serialize};
 
 /// Objective names of [`WheelNaturalFrequencies`], in order.
-pub const WHEEL_NF_OBJECTIVES: [&str; 3] = ["obj_nf", "mean_frequency_hz", "mass_kg"];
+pub const WHEEL_NF_OBJECTIVES: [&str; 4] =
+    ["obj_nf", "mean_frequency_hz", "mass_kg", "fatigue_margin"];
 
 /// Parameters of the wheel natural-frequency problem (all optional in a run config).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -22,6 +25,7 @@ pub struct WheelProblemConfig {
     pub wheel: WheelTemplate,
     pub modal: ModalOptions,
     pub material: Option<Material>,
+    pub fatigue: FatigueConfig,
 }
 
 impl WheelProblemConfig {
@@ -33,6 +37,9 @@ impl WheelProblemConfig {
         self.modal
             .validate()
             .map_err(|m| ("problem.wheel_natural_frequencies.modal".to_string(), m))?;
+        self.fatigue
+            .validate()
+            .map_err(|m| ("problem.wheel_natural_frequencies.fatigue".to_string(), m))?;
         if let Some(m) = &self.material {
             let ok = m.youngs_modulus.is_finite()
                 && m.youngs_modulus > 0.0
@@ -91,16 +98,49 @@ impl Evaluator for WheelNaturalFrequencies {
             }
         };
         let mass = self.material.density * section.volume();
-        let solution = match WheelModel::new(&section, &self.material, &self.config.modal)
-            .and_then(|model| model.solve())
-        {
-            Ok(solution) => solution,
+        let model = match WheelModel::new(&section, &self.material, &self.config.modal) {
+            Ok(model) => model,
             Err(e) => {
                 return Outcome::Error {
                     message: format!("modal analysis: {e}"),
                 };
             }
         };
+        let (solution, mut factors) = match model.solve_keeping_factors() {
+            Ok(solved) => solved,
+            Err(e) => {
+                return Outcome::Error {
+                    message: format!("modal analysis: {e}"),
+                };
+            }
+        };
+        // The death penalty (3.4), on the modal analysis's factorizations.
+        let fatigue = match fatigue_check(&model, &mut factors, &self.config.fatigue) {
+            Ok(fatigue) => fatigue,
+            Err(e) => {
+                return Outcome::Error {
+                    message: format!("fatigue check: {e}"),
+                };
+            }
+        };
+        if !fatigue.feasible {
+            let c = &fatigue.critical;
+            return Outcome::Infeasible {
+                reason: format!(
+                    "EN 13979-1: stress range {:.1} MPa at (z, r) = ({:.4}, {:.4}) m ({}) reaches the permissible {:.0} MPa",
+                    fatigue.max_range / 1e6,
+                    c.point.0,
+                    c.point.1,
+                    self.config.fatigue.cases[c.case].name,
+                    fatigue.permissible_range / 1e6
+                ),
+                margin: fatigue.margin - 1.0,
+                diagnostics: vec![
+                    ("fatigue_margin".into(), fatigue.margin),
+                    ("mass_kg".into(), mass),
+                ],
+            };
+        }
         // Mean over the N_m modes counted as in 3D (pairs twice), truncated to N_m.
         let wanted = match self.config.modal.modes {
             crate::wheel::modal::ModeSelection::Lowest { count } => count,
@@ -121,10 +161,13 @@ impl Evaluator for WheelNaturalFrequencies {
         }
         let mean = frequencies.iter().sum::<f64>() / frequencies.len() as f64;
         Outcome::Feasible {
-            objectives: vec![1.0 / mean, mean, mass],
+            objectives: vec![1.0 / mean, mean, mass, fatigue.margin],
             diagnostics: vec![
                 ("modes".into(), frequencies.len() as f64),
                 ("first_frequency_hz".into(), frequencies[0]),
+                ("stress_range_mpa".into(), fatigue.max_range / 1e6),
+                ("critical_z_m".into(), fatigue.critical.point.0),
+                ("critical_r_m".into(), fatigue.critical.point.1),
             ],
         }
     }
@@ -156,6 +199,12 @@ mod tests {
         };
         assert!((objectives[0] * objectives[1] - 1.0).abs() < 1e-12);
         assert!((objectives[2] / 285.92 - 1.0).abs() < 0.01);
+        // The reference wheel passes EN 13979-1 (thesis: margin 1.03).
+        assert!(
+            objectives[3] > 1.0 && objectives[3] < 1.3,
+            "{}",
+            objectives[3]
+        );
         // Deterministic: the same genome gives the same bits.
         assert_eq!(
             outcome,
@@ -175,6 +224,19 @@ mod tests {
             stiff[1],
             objectives[1]
         );
+    }
+
+    #[test]
+    fn a_wheel_over_the_permissible_range_is_infeasible() {
+        let mut evaluator = coarse();
+        evaluator.config.fatigue.permissible_range = 200e6;
+        match evaluator.evaluate(&WheelGenes::REFERENCE.to_genome()) {
+            Outcome::Infeasible { reason, margin, .. } => {
+                assert!(reason.starts_with("EN 13979-1"), "{reason}");
+                assert!(margin < 0.0);
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]
