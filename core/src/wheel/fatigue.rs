@@ -425,27 +425,31 @@ pub fn fatigue_check(
         Matrix3::new(s[0], s[4], s[3], s[4], s[2], s[5], s[3], s[5], s[1])
     };
     let mut nodes = Vec::with_capacity(web.len());
+    let mut tensors = Vec::with_capacity(cases * angles.len());
     for (w, &node) in web.iter().enumerate() {
-        let mut best = (f64::NEG_INFINITY, 0, 0);
+        // The node's stress tensor for every case and angle, built once for both passes.
+        tensors.clear();
         for case in 0..cases {
             for a in 0..angles.len() {
-                let largest = largest_eigenvalue(&tensor_at(case, w, a));
-                if largest > best.0 {
-                    best = (largest, case, a);
-                }
+                tensors.push(tensor_at(case, w, a));
             }
         }
-        let eigen = SymmetricEigen::new(tensor_at(best.1, w, best.2));
+        let mut best = (f64::NEG_INFINITY, 0);
+        for (k, tensor) in tensors.iter().enumerate() {
+            let largest = largest_eigenvalue(tensor);
+            if largest > best.0 {
+                best = (largest, k);
+            }
+        }
+        let (best_case, best_angle) = (best.1 / angles.len(), best.1 % angles.len());
+        let eigen = SymmetricEigen::new(tensors[best.1]);
         let k = eigen.eigenvalues.imax();
         let direction = eigen.eigenvectors.column(k).into_owned();
         let sigma_max = eigen.eigenvalues[k];
-        let mut sigma_min = f64::INFINITY;
-        for case in 0..cases {
-            for a in 0..angles.len() {
-                let normal = (direction.transpose() * tensor_at(case, w, a) * direction)[(0, 0)];
-                sigma_min = sigma_min.min(normal);
-            }
-        }
+        let sigma_min = tensors
+            .iter()
+            .map(|tensor| (direction.transpose() * tensor * direction)[(0, 0)])
+            .fold(f64::INFINITY, f64::min);
         let [z, r] = model.mesh.nodes[node];
         nodes.push(NodeRange {
             node,
@@ -453,8 +457,8 @@ pub fn fatigue_check(
             sigma_max,
             sigma_min,
             range: sigma_max - sigma_min,
-            case: best.1,
-            angle_deg: angles[best.2].to_degrees(),
+            case: best_case,
+            angle_deg: angles[best_angle].to_degrees(),
         });
     }
     let critical = *nodes
