@@ -10,6 +10,7 @@
 //! The analytic test problems of [`analytic`] stand in for the physics pipeline while the
 //! distributed machinery is built and tested; the physics plugs in behind the same trait.
 
+pub mod acoustics;
 pub mod analytic;
 pub mod axisymmetric;
 pub mod contact;
