@@ -4,3 +4,4 @@
 
 pub mod bands;
 pub mod roughness;
+pub mod wheel_noise;
