@@ -8,7 +8,7 @@ use crate::analytic::{
 };
 use crate::evaluation::Evaluator;
 use crate::genome::{GenomeSchema, SchemaError};
-use crate::wheel::problem::{WHEEL_NF_OBJECTIVES, WheelNaturalFrequencies, WheelProblemConfig};
+use crate::wheel::problem::{WHEEL_OBJECTIVES, WheelProblemConfig, WheelSectionEvaluator};
 use serde::{Deserialize, Serialize};
 
 /// The problem a run optimises, with its parameters. Externally tagged, so a run config
@@ -18,8 +18,9 @@ use serde::{Deserialize, Serialize};
 pub enum Problem {
     ConstrainedRastrigin(RastriginConfig),
     ConstrainedHimmelblau(HimmelblauConfig),
-    /// The wheel section x1..x4 by its modal analysis (NF-max, Eq. 3.22).
-    WheelNaturalFrequencies(Box<WheelProblemConfig>),
+    /// The wheel section x1..x4 (thesis 3.3.2): NF-max and LAW-min objectives, fatigue
+    /// death penalty.
+    WheelSection(Box<WheelProblemConfig>),
 }
 
 /// Everything a worker needs to evaluate genomes of a run.
@@ -36,7 +37,7 @@ impl EvaluationConfig {
         let names: &[&str] = match &self.problem {
             Problem::ConstrainedRastrigin(_) => &RASTRIGIN_OBJECTIVES,
             Problem::ConstrainedHimmelblau(_) => &HIMMELBLAU_OBJECTIVES,
-            Problem::WheelNaturalFrequencies(_) => &WHEEL_NF_OBJECTIVES,
+            Problem::WheelSection(_) => &WHEEL_OBJECTIVES,
         };
         names.iter().map(|n| n.to_string()).collect()
     }
@@ -77,13 +78,13 @@ impl EvaluationConfig {
                     ));
                 }
             }
-            Problem::WheelNaturalFrequencies(c) => {
+            Problem::WheelSection(c) => {
                 if self.genes.len() != 4 || self.genes.genes.iter().any(|g| g.active_when.is_some())
                 {
                     return Err(SchemaError {
                         field: "genes".into(),
                         message: format!(
-                            "wheel_natural_frequencies takes the 4 genes x1..x4 (thesis Table 3.2), got {}",
+                            "wheel_section takes the 4 genes x1..x4 (thesis Table 3.2), got {}",
                             self.genes.len()
                         ),
                     });
@@ -105,9 +106,10 @@ impl EvaluationConfig {
             Problem::ConstrainedHimmelblau(c) => {
                 Box::new(ConstrainedHimmelblau::new(self.genes.clone(), c.clone()))
             }
-            Problem::WheelNaturalFrequencies(c) => {
-                Box::new(WheelNaturalFrequencies::new(c.as_ref().clone()))
-            }
+            Problem::WheelSection(c) => Box::new(
+                WheelSectionEvaluator::new(c.as_ref().clone())
+                    .map_err(|(field, message)| SchemaError { field, message })?,
+            ),
         })
     }
 }

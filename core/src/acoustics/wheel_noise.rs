@@ -82,7 +82,7 @@ impl RollingConfig {
                 return Err(format!("rolling.{field} = {value}: must be finite and > 0"));
             }
         }
-        if !(self.wheel_transverse_radius > 0.0) {
+        if self.wheel_transverse_radius.is_nan() || self.wheel_transverse_radius <= 0.0 {
             return Err(format!(
                 "rolling.wheel_transverse_radius = {}: must be > 0 (inf for a conical tread)",
                 self.wheel_transverse_radius
@@ -111,6 +111,8 @@ impl RollingConfig {
 /// Kalker's non-dimensional creep coefficient C22 from the thesis's Table 2.3 (Kalker, as
 /// tabulated there), interpolated linearly in g and in Poisson's ratio (columns 0, 1/4, 1/2).
 /// `a` is the semi-axis in the rolling direction, `b` the lateral one.
+// The table holds 3.14 as a creep coefficient, not as pi.
+#[allow(clippy::approx_constant)]
 pub fn creep_c22(a: f64, b: f64, poisson_ratio: f64) -> f64 {
     // (g, [nu = 0, 1/4, 1/2]); b > a uses g = a / b, a > b uses g = b / a.
     const A_OVER_B: [(f64, [f64; 3]); 9] = [
@@ -456,6 +458,7 @@ mod tests {
     use crate::wheel::section::{WheelGenes, WheelTemplate};
 
     #[test]
+    #[allow(clippy::approx_constant)]
     fn creep_coefficient_reproduces_table_2_3_and_kalker() {
         // Table 2.3 entries at the tabulated nodes.
         assert!((creep_c22(0.3, 1.0, 0.0) - 2.68).abs() < 1e-12);

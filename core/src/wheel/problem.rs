@@ -1,45 +1,90 @@
-//! The wheel cross-section problem of the genetic algorithm as far as the physics exists:
-//! genome x1..x4 (3.5.2.1) -> section -> modal analysis (3.5.2.2, 3.6) -> the NF-max
-//! objective of Eq. 3.22, `Obj_NF = 1 / mean of the N_m natural frequencies` (each pair of
-//! an n >= 1 mode counted twice, as the thesis's 3D mode count does), with the mean
-//! frequency, the mass and the EN 13979-1 fatigue margin also recorded. The fatigue check
-//! (3.4) is the death penalty: a wheel whose largest stress range reaches the permissible
-//! range is infeasible, as is a genome that gives no buildable wheel. The sound power
-//! objectives join this evaluator when they exist.
+//! The wheel cross-section problem of the genetic algorithm (thesis 3.3.2): genome x1..x4
+//! (3.5.2.1) -> section -> modal analysis (3.5.2.2, 3.6) -> EN 13979-1 fatigue check (3.4,
+//! the death penalty: a wheel whose largest stress range reaches the permissible range is
+//! infeasible, as is a genome that gives no buildable wheel) -> the objectives, all
+//! recorded for every feasible design:
+//!
+//! * `obj_nf`: NF-max, Eq. 3.22, 1 / mean of the N_m natural frequencies [1/Hz] (each pair
+//!   of an n >= 1 mode counted twice, as the thesis's 3D mode count does);
+//! * `law_dba`: LAW-min, Eq. 3.21, the wheel's A-weighted sound power level with the
+//!   Timoshenko track of the config (`crate::acoustics::wheel_noise`);
+//! * `mean_frequency_hz`, `mass_kg`, `fatigue_margin` (Delta A_m / delta_sigma_c).
+//!
+//! The track table and the roughness lines are computed once, when the evaluator is built
+//! (once per worker and config).
 
+use crate::acoustics::roughness::RoughnessSpectrum;
+use crate::acoustics::wheel_noise::{RollingConfig, RollingSetup, wheel_noise};
 use crate::axisymmetric::Material;
 use crate::evaluation::{Evaluator, Outcome};
+use crate::track::{TimoshenkoTrack, TrackConfig};
 use crate::wheel::fatigue::{FatigueConfig, fatigue_check};
 use crate::wheel::modal::{ModalOptions, WheelModel};
 use crate::wheel::section::{WheelError, WheelGenes, WheelTemplate};
 use serde::{Deserialize, Serialize};
 
-/// Objective names of [`WheelNaturalFrequencies`], in order.
-pub const WHEEL_NF_OBJECTIVES: [&str; 4] =
-    ["obj_nf", "mean_frequency_hz", "mass_kg", "fatigue_margin"];
+/// Objective names of [`WheelSectionEvaluator`], in order.
+pub const WHEEL_OBJECTIVES: [&str; 5] = [
+    "obj_nf",
+    "law_dba",
+    "mean_frequency_hz",
+    "mass_kg",
+    "fatigue_margin",
+];
 
-/// Parameters of the wheel natural-frequency problem (all optional in a run config).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// Parameters of the wheel section problem (all optional in a run config).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WheelProblemConfig {
     pub wheel: WheelTemplate,
     pub modal: ModalOptions,
     pub material: Option<Material>,
     pub fatigue: FatigueConfig,
+    pub track: TrackConfig,
+    pub rolling: RollingConfig,
+    /// Wheel and rail roughness [(wavelength m, dB re 1 um)]; default: CNOSSOS-EU cast-iron
+    /// block-braked wheel and the ISO 3095 rail limit (`crate::acoustics::roughness`).
+    pub wheel_roughness: Option<RoughnessSpectrum>,
+    pub rail_roughness: Option<RoughnessSpectrum>,
+    /// Analysis grid [Hz]: first, last, step (thesis: 50, 5000, 1).
+    pub frequency_grid: [f64; 3],
+}
+
+impl Default for WheelProblemConfig {
+    fn default() -> Self {
+        Self {
+            wheel: WheelTemplate::default(),
+            modal: ModalOptions::default(),
+            material: None,
+            fatigue: FatigueConfig::default(),
+            track: TrackConfig::default(),
+            rolling: RollingConfig::default(),
+            wheel_roughness: None,
+            rail_roughness: None,
+            frequency_grid: [50.0, 5000.0, 1.0],
+        }
+    }
 }
 
 impl WheelProblemConfig {
+    /// The analysis grid [Hz].
+    pub fn grid(&self) -> Vec<f64> {
+        let [first, last, step] = self.frequency_grid;
+        let n = ((last - first) / step + 1e-9).floor() as usize + 1;
+        (0..n).map(|i| first + i as f64 * step).collect()
+    }
+
     /// Checks ranges; errors are `(field, message)` with the field as a config path.
     pub fn validate(&self) -> Result<(), (String, String)> {
         self.wheel
             .validate()
-            .map_err(|m| ("problem.wheel_natural_frequencies.wheel".to_string(), m))?;
+            .map_err(|m| ("problem.wheel_section.wheel".to_string(), m))?;
         self.modal
             .validate()
-            .map_err(|m| ("problem.wheel_natural_frequencies.modal".to_string(), m))?;
+            .map_err(|m| ("problem.wheel_section.modal".to_string(), m))?;
         self.fatigue
             .validate()
-            .map_err(|m| ("problem.wheel_natural_frequencies.fatigue".to_string(), m))?;
+            .map_err(|m| ("problem.wheel_section.fatigue".to_string(), m))?;
         if let Some(m) = &self.material {
             let ok = m.youngs_modulus.is_finite()
                 && m.youngs_modulus > 0.0
@@ -49,29 +94,102 @@ impl WheelProblemConfig {
                 && (-0.99..0.499).contains(&m.poisson_ratio);
             if !ok {
                 return Err((
-                    "problem.wheel_natural_frequencies.material".to_string(),
+                    "problem.wheel_section.material".to_string(),
                     "youngs_modulus and density must be finite and > 0, poisson_ratio in [-0.99, 0.499)".to_string(),
                 ));
             }
         }
+        self.track
+            .validate()
+            .map_err(|e| (format!("problem.wheel_section.{}", e.field), e.message))?;
+        self.rolling
+            .validate()
+            .map_err(|m| ("problem.wheel_section.rolling".to_string(), m))?;
+        for (field, spectrum) in [
+            ("wheel_roughness", &self.wheel_roughness),
+            ("rail_roughness", &self.rail_roughness),
+        ] {
+            if let Some(spectrum) = spectrum {
+                spectrum
+                    .validate()
+                    .map_err(|m| (format!("problem.wheel_section.{field}"), m))?;
+            }
+        }
+        let [first, last, step] = self.frequency_grid;
+        if !(first.is_finite()
+            && first > 0.0
+            && last >= first
+            && step > 0.0
+            && (last - first) / step <= 1e5)
+        {
+            return Err((
+                "problem.wheel_section.frequency_grid".to_string(),
+                format!(
+                    "[{first}, {last}, {step}]: need 0 < first <= last, step > 0, at most 1e5 lines"
+                ),
+            ));
+        }
+        TimoshenkoTrack::new(&self.track)
+            .map_err(|e| (format!("problem.wheel_section.{}", e.field), e.message))?
+            .check_frequency(last)
+            .map_err(|e| {
+                (
+                    "problem.wheel_section.frequency_grid".to_string(),
+                    e.to_string(),
+                )
+            })?;
         Ok(())
     }
 }
 
-/// Evaluates genomes `[x1, x2, x3, x4]` by their modal analysis.
-pub struct WheelNaturalFrequencies {
+/// Evaluates genomes `[x1, x2, x3, x4]`.
+pub struct WheelSectionEvaluator {
     config: WheelProblemConfig,
     material: Material,
+    rolling: RollingSetup,
 }
 
-impl WheelNaturalFrequencies {
-    pub fn new(config: WheelProblemConfig) -> Self {
+impl WheelSectionEvaluator {
+    /// Builds the candidate-independent parts (track table, roughness lines); the config
+    /// must have been validated.
+    pub fn new(config: WheelProblemConfig) -> Result<Self, (String, String)> {
+        config.validate()?;
         let material = config.material.unwrap_or_else(Material::steel);
-        Self { config, material }
+        let track = TimoshenkoTrack::new(&config.track)
+            .map_err(|e| (e.field, e.message))?
+            .tabulate(&config.grid())
+            .map_err(|e| {
+                (
+                    "problem.wheel_section.frequency_grid".to_string(),
+                    e.to_string(),
+                )
+            })?;
+        let wheel = config
+            .wheel_roughness
+            .clone()
+            .unwrap_or_else(RoughnessSpectrum::cnossos_cast_iron_wheel);
+        let rail = config
+            .rail_roughness
+            .clone()
+            .unwrap_or_else(RoughnessSpectrum::iso3095_rail_limit);
+        let rolling = RollingSetup::new(
+            config.rolling.clone(),
+            track,
+            config.track.rail.head_transverse_radius,
+            &wheel,
+            &rail,
+            material.youngs_modulus,
+            material.poisson_ratio,
+        );
+        Ok(Self {
+            config,
+            material,
+            rolling,
+        })
     }
 }
 
-impl Evaluator for WheelNaturalFrequencies {
+impl Evaluator for WheelSectionEvaluator {
     fn evaluate(&self, genome: &[f64]) -> Outcome {
         let genes = match WheelGenes::from_genome(genome) {
             Ok(genes) => genes,
@@ -160,8 +278,14 @@ impl Evaluator for WheelNaturalFrequencies {
             };
         }
         let mean = frequencies.iter().sum::<f64>() / frequencies.len() as f64;
+        let noise = wheel_noise(&self.rolling, &section, &solution.modes);
+        if !noise.law.is_finite() {
+            return Outcome::Error {
+                message: format!("the wheel's sound power is not finite ({})", noise.law),
+            };
+        }
         Outcome::Feasible {
-            objectives: vec![1.0 / mean, mean, mass, fatigue.margin],
+            objectives: vec![1.0 / mean, noise.law, mean, mass, fatigue.margin],
             diagnostics: vec![
                 ("modes".into(), frequencies.len() as f64),
                 ("first_frequency_hz".into(), frequencies[0]),
@@ -178,8 +302,8 @@ mod tests {
     use super::*;
     use crate::wheel::modal::ModeSelection;
 
-    fn coarse() -> WheelNaturalFrequencies {
-        WheelNaturalFrequencies::new(WheelProblemConfig {
+    fn coarse() -> WheelSectionEvaluator {
+        WheelSectionEvaluator::new(WheelProblemConfig {
             modal: ModalOptions {
                 max_element_size: 0.014,
                 max_harmonic: 8,
@@ -188,6 +312,7 @@ mod tests {
             },
             ..WheelProblemConfig::default()
         })
+        .unwrap()
     }
 
     #[test]
@@ -197,13 +322,20 @@ mod tests {
         let Outcome::Feasible { objectives, .. } = &outcome else {
             panic!("{outcome:?}");
         };
-        assert!((objectives[0] * objectives[1] - 1.0).abs() < 1e-12);
-        assert!((objectives[2] / 285.92 - 1.0).abs() < 0.01);
+        // obj_nf, law_dba, mean_frequency_hz, mass_kg, fatigue_margin.
+        assert!((objectives[0] * objectives[2] - 1.0).abs() < 1e-12);
+        // L_A,W near the thesis's 101.29 dB(A) (other roughness: a plausibility band).
+        assert!(
+            objectives[1] > 90.0 && objectives[1] < 110.0,
+            "{}",
+            objectives[1]
+        );
+        assert!((objectives[3] / 285.92 - 1.0).abs() < 0.01);
         // The reference wheel passes EN 13979-1 (thesis: margin 1.03).
         assert!(
-            objectives[3] > 1.0 && objectives[3] < 1.3,
+            objectives[4] > 1.0 && objectives[4] < 1.3,
             "{}",
-            objectives[3]
+            objectives[4]
         );
         // Deterministic: the same genome gives the same bits.
         assert_eq!(
@@ -219,7 +351,15 @@ mod tests {
             panic!("stiffer wheel infeasible");
         };
         assert!(
-            stiff[1] > objectives[1],
+            stiff[2] > objectives[2],
+            "{} vs {}",
+            stiff[2],
+            objectives[2]
+        );
+        // And quieter, as the thesis's LAW-min designs (small radius, thick web, large
+        // fillet, straight web; 4.4.2).
+        assert!(
+            stiff[1] < objectives[1] - 1.0,
             "{} vs {}",
             stiff[1],
             objectives[1]
