@@ -163,6 +163,58 @@ fn fatigue_command_writes_the_check_and_its_maps() {
 }
 
 #[test]
+fn noise_command_writes_the_wheel_levels() {
+    let dir = scratch("noise-command");
+    let config = dir.join("coarse.toml");
+    std::fs::write(&config, "[modal]\nmax_element_size = 0.014\n").unwrap();
+    let out = dir.join("out");
+    let run = master(&[
+        "noise",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("noise.json")).unwrap()).unwrap();
+    let law = json["law_dba"].as_f64().unwrap();
+    // Energy sum of the band levels written beside it.
+    let bands = std::fs::read_to_string(out.join("wheel_swl.csv")).unwrap();
+    let sum: f64 = bands
+        .lines()
+        .skip(1)
+        .map(|l| 10f64.powf(l.split(',').nth(3).unwrap().parse::<f64>().unwrap() / 10.0))
+        .sum();
+    assert!((10.0 * sum.log10() - law).abs() < 1e-9, "{law}");
+    let shares = std::fs::read_to_string(out.join("mode_shares.csv")).unwrap();
+    let total: f64 = shares
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(5).unwrap().parse::<f64>().unwrap())
+        .sum();
+    assert!((total - 1.0).abs() < 1e-9);
+    for file in ["contact_force.csv", "contact_force.svg", "wheel_swl.svg"] {
+        assert!(out.join(file).is_file(), "{file} missing");
+    }
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[rolling]\nspeed_kmh = -3.0\n").unwrap();
+    let run = master(&[
+        "noise",
+        "--config",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("rolling.speed_kmh"));
+}
+
+#[test]
 fn wheel_sections_are_written() {
     let out = scratch("wheel-sections");
     let run = master(&["wheel-sections", "--out", out.to_str().unwrap()]);

@@ -115,6 +115,27 @@ enum Command {
         #[arg(long, default_value = "fatigue")]
         out: PathBuf,
     },
+    /// Wheel rolling noise of one wheel on the config's Timoshenko track: band SWL, L_A,W,
+    /// mode shares, contact force (CSV, JSON, SVG). Rail and sleeper are not computed yet.
+    Noise {
+        #[arg(long, conflicts_with_all = ["outline", "landmarks"])]
+        genome: Option<String>,
+        #[arg(long, requires = "landmarks")]
+        outline: Option<PathBuf>,
+        #[arg(long, requires = "outline")]
+        landmarks: Option<PathBuf>,
+        /// Wheel, modal, material, track, rolling and roughness options (TOML).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        #[arg(long, default_value = "noise")]
+        out: PathBuf,
+        #[arg(long, default_value_t = 50.0)]
+        min_hz: f64,
+        #[arg(long, default_value_t = 5000.0)]
+        max_hz: f64,
+        #[arg(long, default_value_t = 1.0)]
+        step_hz: f64,
+    },
     /// Print the default modal config (wheel template, modal options, material).
     DefaultModalConfig,
     /// Write the reference and Table 3.2 bound sections (outline files, table, drawing).
@@ -279,6 +300,35 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
                 result.permissible_range / 1e6,
                 result.margin,
                 if result.feasible { "passes" } else { "FAILS" },
+                out.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Noise {
+            genome,
+            outline,
+            landmarks,
+            config,
+            out,
+            min_hz,
+            max_hz,
+            step_hz,
+        } => {
+            let config = match &config {
+                Some(path) => wheel_report::load_modal_config(path)?,
+                None => wheel_report::ModalConfig::default(),
+            };
+            let section = wheel_section(
+                &config,
+                genome.as_deref(),
+                outline.as_deref(),
+                landmarks.as_deref(),
+            )?;
+            let grid = track_report::frequency_grid(min_hz, max_hz, step_hz)?;
+            let noise = wheel_report::write_noise_report(&section, &config, &grid, &out)?;
+            println!(
+                "L_A,W = {:.2} dB(A); report in {}",
+                noise.law,
                 out.display()
             );
             Ok(ExitCode::SUCCESS)

@@ -10,8 +10,14 @@ use crate::plot::{LineChart, Series};
 use crate::store::write_atomic;
 use anyhow::{Context, Result};
 use num_complex::Complex64;
+use quietwheel_core::acoustics::bands::band_centre;
+use quietwheel_core::acoustics::roughness::RoughnessSpectrum;
+use quietwheel_core::acoustics::wheel_noise::{
+    RollingConfig, RollingSetup, WheelNoise, wheel_noise,
+};
 use quietwheel_core::axisymmetric::Material;
 use quietwheel_core::geometry::Outline;
+use quietwheel_core::track::{TimoshenkoTrack, TrackConfig};
 use quietwheel_core::wheel::fatigue::{FatigueConfig, FatigueResult, fatigue_check};
 use quietwheel_core::wheel::modal::{ModalOptions, ModalSolution, WheelModel};
 use quietwheel_core::wheel::receptance::{WheelReceptance, wheel_receptance};
@@ -30,6 +36,13 @@ pub struct ModalConfig {
     pub material: MaterialConfig,
     /// The EN 13979-1 check of the `fatigue` command.
     pub fatigue: FatigueConfig,
+    /// Track and operating conditions of the `noise` command.
+    pub track: TrackConfig,
+    pub rolling: RollingConfig,
+    /// Roughness spectra [[wavelength m, dB re 1 um], ...]; defaults: CNOSSOS-EU cast-iron
+    /// wheel and the ISO 3095 rail limit.
+    pub wheel_roughness: Option<RoughnessSpectrum>,
+    pub rail_roughness: Option<RoughnessSpectrum>,
 }
 
 /// Material (thesis 4.2: steel).
@@ -110,6 +123,28 @@ pub fn load_modal_config(path: &Path) -> Result<ModalConfig, ConfigError> {
             field: "fatigue".into(),
             message,
         })?;
+    config.track.validate().map_err(|e| ConfigError::Field {
+        field: e.field,
+        message: e.message,
+    })?;
+    config
+        .rolling
+        .validate()
+        .map_err(|message| ConfigError::Field {
+            field: "rolling".into(),
+            message,
+        })?;
+    for (field, spectrum) in [
+        ("wheel_roughness", &config.wheel_roughness),
+        ("rail_roughness", &config.rail_roughness),
+    ] {
+        if let Some(spectrum) = spectrum {
+            spectrum.validate().map_err(|message| ConfigError::Field {
+                field: field.into(),
+                message,
+            })?;
+        }
+    }
     Ok(config)
 }
 
@@ -694,4 +729,138 @@ fn stress_map_vtk(model: &WheelModel, result: &FatigueResult) -> String {
         }
     }
     vtk
+}
+
+/// Runs the modal analysis and the wheel rolling noise of `section` on the config's
+/// Timoshenko track and writes the report into `dir`.
+pub fn write_noise_report(
+    section: &WheelSection,
+    config: &ModalConfig,
+    grid: &[f64],
+    dir: &Path,
+) -> Result<WheelNoise> {
+    let material = config.material.to_material()?;
+    let model = WheelModel::new(section, &material, &config.modal)?;
+    let solution = model.solve()?;
+    let track = TimoshenkoTrack::new(&config.track)
+        .map_err(|e| ConfigError::Field {
+            field: e.field,
+            message: e.message,
+        })?
+        .tabulate(grid)
+        .map_err(|e| ConfigError::Field {
+            field: "--max-hz".into(),
+            message: e.to_string(),
+        })?;
+    let setup = RollingSetup::new(
+        config.rolling.clone(),
+        track,
+        config.track.rail.head_transverse_radius,
+        &config
+            .wheel_roughness
+            .clone()
+            .unwrap_or_else(RoughnessSpectrum::cnossos_cast_iron_wheel),
+        &config
+            .rail_roughness
+            .clone()
+            .unwrap_or_else(RoughnessSpectrum::iso3095_rail_limit),
+        material.youngs_modulus,
+        material.poisson_ratio,
+    );
+    let noise = wheel_noise(&setup, section, &solution.modes);
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut bands = String::from("band,centre_hz,swl_db,a_weighted_swl_dba\n");
+    for ((b, l), la) in noise.bands.iter().zip(&noise.swl).zip(&noise.swl_a) {
+        let _ = writeln!(bands, "{b},{},{l},{la}", band_centre(*b));
+    }
+    write_atomic(dir, "wheel_swl.csv", bands.as_bytes())?;
+    let mut shares =
+        String::from("number,nodal_diameters,nodal_circles,class,frequency_hz,energy_share\n");
+    for (m, share) in solution.modes.iter().zip(&noise.mode_shares) {
+        let _ = writeln!(
+            shares,
+            "{},{},{},{},{},{share}",
+            m.number,
+            m.nodal_diameters,
+            m.nodal_circles,
+            m.class.name(),
+            m.frequency_hz
+        );
+    }
+    write_atomic(dir, "mode_shares.csv", shares.as_bytes())?;
+    let mut force = String::from("frequency_hz,vertical_n_rms,lateral_n_rms\n");
+    for ((f, v), l) in setup
+        .track
+        .frequencies_hz
+        .iter()
+        .zip(&noise.contact_force_vertical)
+        .zip(&noise.contact_force_lateral)
+    {
+        let _ = writeln!(force, "{f},{v},{l}");
+    }
+    write_atomic(dir, "contact_force.csv", force.as_bytes())?;
+    let summary = serde_json::json!({
+        "law_dba": noise.law,
+        "contact": {
+            "vertical_stiffness_n_per_m": noise.contact_stiffness,
+            "lateral_stiffness_n_per_m": noise.lateral_contact_stiffness,
+            "rolling_semi_axis_m": noise.rolling_semi_axis,
+            "lateral_semi_axis_m": noise.lateral_semi_axis,
+        },
+        "bands": noise.bands,
+        "a_weighted_swl_dba": noise.swl_a,
+        "rolling": config.rolling,
+        "note": "wheel only; rail and sleeper radiation are not computed yet",
+    });
+    write_atomic(
+        dir,
+        "noise.json",
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    let chart = LineChart {
+        title: format!("Wheel sound power, L_A,W = {:.2} dB(A)", noise.law),
+        x_label: "one-third-octave band centre [Hz]".into(),
+        y_label: "SWL [dB(A) re 1 pW]".into(),
+        log_x: true,
+        series: vec![Series {
+            name: "wheel".into(),
+            points: noise
+                .bands
+                .iter()
+                .zip(&noise.swl_a)
+                .map(|(&b, &l)| (band_centre(b), l))
+                .collect(),
+        }],
+    };
+    write_atomic(dir, "wheel_swl.svg", chart.to_svg().as_bytes())?;
+    let force_chart = LineChart {
+        title: "Contact force per 1 Hz line".into(),
+        x_label: "frequency [Hz]".into(),
+        y_label: "force [dB re 1 N rms]".into(),
+        log_x: true,
+        series: vec![
+            Series {
+                name: "vertical".into(),
+                points: setup
+                    .track
+                    .frequencies_hz
+                    .iter()
+                    .zip(&noise.contact_force_vertical)
+                    .map(|(&f, &v)| (f, 20.0 * v.log10()))
+                    .collect(),
+            },
+            Series {
+                name: "lateral".into(),
+                points: setup
+                    .track
+                    .frequencies_hz
+                    .iter()
+                    .zip(&noise.contact_force_lateral)
+                    .map(|(&f, &v)| (f, 20.0 * v.log10()))
+                    .collect(),
+            },
+        ],
+    };
+    write_atomic(dir, "contact_force.svg", force_chart.to_svg().as_bytes())?;
+    Ok(noise)
 }
