@@ -386,11 +386,18 @@ pub fn read_initial_population(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
+    /// The analytic example, for tests that need a cheap problem.
+    pub(crate) const RASTRIGIN: &str = include_str!("../../configs/rastrigin.toml");
+
+    pub(crate) fn rastrigin() -> RunConfig {
+        RunConfig::parse(RASTRIGIN, "rastrigin example").unwrap()
+    }
+
     fn with(edit: &str) -> Result<RunConfig, ConfigError> {
-        let text = format!("{DEFAULT_CONFIG}\n{edit}");
+        let text = format!("{RASTRIGIN}\n{edit}");
         RunConfig::parse(&text, "test")
     }
 
@@ -412,7 +419,7 @@ mod tests {
 
     #[test]
     fn errors_name_the_field() {
-        let base = RunConfig::embedded_default();
+        let base = rastrigin();
         let mut c = base.clone();
         c.ga.population = 1;
         assert_eq!(field_of(c.validate().map(|_| c.clone())), "ga.population");
@@ -443,15 +450,12 @@ mod tests {
 
     #[test]
     fn unknown_fields_and_problems_are_parse_errors() {
-        let err = RunConfig::parse(
-            &DEFAULT_CONFIG.replace("[ga]", "[ga]\npopsize = 3"),
-            "x.toml",
-        )
-        .unwrap_err()
-        .to_string();
+        let err = RunConfig::parse(&RASTRIGIN.replace("[ga]", "[ga]\npopsize = 3"), "x.toml")
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("popsize"), "{err}");
         let err = RunConfig::parse(
-            &DEFAULT_CONFIG.replace("constrained_rastrigin", "wobbly"),
+            &RASTRIGIN.replace("constrained_rastrigin", "wobbly"),
             "x.toml",
         )
         .unwrap_err()
@@ -462,15 +466,16 @@ mod tests {
 
     #[test]
     fn toml_round_trip() {
-        let c = RunConfig::embedded_default();
-        assert_eq!(RunConfig::parse(&c.to_toml(), "round trip").unwrap(), c);
+        for c in [RunConfig::embedded_default(), rastrigin()] {
+            assert_eq!(RunConfig::parse(&c.to_toml(), "round trip").unwrap(), c);
+        }
     }
 
     #[test]
     fn initial_population_file_is_checked() {
         let dir = std::env::temp_dir().join(format!("qw-init-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let schema = RunConfig::embedded_default().evaluation().genes;
+        let schema = rastrigin().evaluation().genes;
         let names: Vec<&str> = schema.genes.iter().map(|g| g.name.as_str()).collect();
         let good = dir.join("good.csv");
         let mut text = names.iter().rev().cloned().collect::<Vec<_>>().join(",") + "\n";

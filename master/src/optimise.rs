@@ -415,7 +415,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let seeds = dir.join("seeds.csv");
         std::fs::write(&seeds, "x4,x3,x2,x1\n0.25,0.5,0.75,1\n-1,-2,-3,-4\n").unwrap();
-        let mut config = RunConfig::embedded_default();
+        let mut config = crate::config::tests::rastrigin();
         config.ga.initial_population = Some(seeds);
         let run = Optimisation::create(config.clone(), &dir.join("run"), "seeded").unwrap();
         let population = &run.checkpoint.population;

@@ -541,7 +541,7 @@ mod tests {
     #[test]
     fn evaluations_round_trip_bit_for_bit_and_a_cut_line_is_removed() {
         let dir = temp_dir("roundtrip");
-        let config = RunConfig::embedded_default();
+        let config = crate::config::tests::rastrigin();
         let mut store = RunStore::create(&dir, &config, meta(&config)).unwrap();
         let records = vec![
             record(
@@ -580,7 +580,7 @@ mod tests {
     #[test]
     fn non_finite_diagnostics_survive_the_round_trip_as_nan() {
         let dir = temp_dir("nan");
-        let config = RunConfig::embedded_default();
+        let config = crate::config::tests::rastrigin();
         let mut store = RunStore::create(&dir, &config, meta(&config)).unwrap();
         store
             .append_evaluation(&record(
@@ -605,7 +605,7 @@ mod tests {
     #[test]
     fn create_refuses_a_used_directory() {
         let dir = temp_dir("used");
-        let config = RunConfig::embedded_default();
+        let config = crate::config::tests::rastrigin();
         RunStore::create(&dir, &config, meta(&config)).unwrap();
         assert!(RunStore::create(&dir, &config, meta(&config)).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
@@ -614,7 +614,7 @@ mod tests {
     #[test]
     fn checkpoint_round_trips_exactly() {
         let dir = temp_dir("checkpoint");
-        let config = RunConfig::embedded_default();
+        let config = crate::config::tests::rastrigin();
         let store = RunStore::create(&dir, &config, meta(&config)).unwrap();
         let checkpoint = Checkpoint {
             format: 1,
