@@ -215,6 +215,67 @@ fn noise_command_writes_the_wheel_levels() {
 }
 
 #[test]
+fn response_surfaces_sweep_every_pair_through_the_workers() {
+    let dir = scratch("surfaces");
+    let config = dir.join("rastrigin.toml");
+    std::fs::write(&config, include_str!("../configs/rastrigin.toml")).unwrap();
+    let run_dir = dir.join("run");
+    let run = master(&[
+        "response-surface",
+        config.to_str().unwrap(),
+        "--centre",
+        "0.5,-0.5,1.0,1.0",
+        "--points",
+        "5",
+        "--run-dir",
+        run_dir.to_str().unwrap(),
+        "--no-multicast",
+        "--local-workers",
+        "2",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let summary = std::fs::read_to_string(run_dir.join("surfaces/surfaces.csv")).unwrap();
+    let rows: Vec<&str> = summary.lines().skip(1).collect();
+    assert_eq!(rows.len(), 6, "{summary}");
+    for row in rows {
+        let f: Vec<&str> = row.split(',').collect();
+        let (a, b) = (f[0], f[1]);
+        let surface =
+            std::fs::read_to_string(run_dir.join(format!("surfaces/surface_{a}_{b}.csv"))).unwrap();
+        let values: Vec<f64> = surface
+            .lines()
+            .skip(1)
+            .filter_map(|l| l.split(',').nth(2).and_then(|v| v.parse().ok()))
+            .collect();
+        let infeasible: usize = f[3].parse().unwrap();
+        assert_eq!(values.len() + infeasible, 25, "{a} x {b}");
+        let minimum = values.iter().copied().fold(f64::INFINITY, f64::min);
+        assert_eq!(f[2].parse::<f64>().unwrap(), minimum, "{a} x {b}");
+        assert!(
+            run_dir
+                .join(format!("surfaces/surface_{a}_{b}.svg"))
+                .is_file()
+        );
+    }
+    // 6 grids of 25 designs, a generation 0 only.
+    let evaluations = std::fs::read_to_string(run_dir.join("evaluations.csv")).unwrap();
+    assert_eq!(evaluations.lines().count(), 1 + 150);
+    // No centre given: a clear error.
+    let run = master(&[
+        "response-surface",
+        config.to_str().unwrap(),
+        "--run-dir",
+        dir.join("x").to_str().unwrap(),
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("--centre"));
+}
+
+#[test]
 fn wheel_sections_are_written() {
     let out = scratch("wheel-sections");
     let run = master(&["wheel-sections", "--out", out.to_str().unwrap()]);

@@ -64,6 +64,8 @@ pub struct GaSection {
     pub elite_count: Option<usize>,
     #[serde(default = "default_crossover_fraction")]
     pub crossover_fraction: f64,
+    /// Generations bred after the initial one; 0 evaluates the initial population only
+    /// (a sweep, such as a response surface).
     #[serde(default = "default_max_generations")]
     pub max_generations: u32,
     #[serde(default = "default_stall_generations")]
@@ -277,10 +279,13 @@ impl RunConfig {
                 format!("must be between 0 and 1, got {}", ga.crossover_fraction),
             ));
         }
-        if !(1..=1_000_000).contains(&ga.max_generations) {
+        if ga.max_generations > 1_000_000 {
             return Err(field_error(
                 "ga.max_generations",
-                format!("must be between 1 and 1000000, got {}", ga.max_generations),
+                format!(
+                    "must be between 0 (evaluate the initial population only) and 1000000, got {}",
+                    ga.max_generations
+                ),
             ));
         }
         if !(1..=1_000_000).contains(&ga.stall_generations) {

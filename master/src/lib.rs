@@ -11,5 +11,6 @@ pub mod plot;
 pub mod rng;
 pub mod runner;
 pub mod store;
+pub mod surface;
 pub mod track_report;
 pub mod wheel_report;

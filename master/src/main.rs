@@ -39,6 +39,32 @@ enum Command {
         #[command(flatten)]
         network: NetworkArgs,
     },
+    /// Response surfaces (thesis 4.4.3): for pairs of genes, a grid over their bounds with
+    /// the other genes at a centre design, evaluated through the workers as one sweep run;
+    /// writes each surface as CSV and SVG with its minimum, in <run dir>/surfaces/.
+    ResponseSurface {
+        /// Base study (TOML; default: the embedded default).
+        config: Option<PathBuf>,
+        /// Centre design, comma-separated genes.
+        #[arg(long, conflicts_with = "from")]
+        centre: Option<String>,
+        /// Take the centre from a finished run's best design (its run directory).
+        #[arg(long)]
+        from: Option<PathBuf>,
+        /// Gene pairs, `x1:x3,x2:x4` (default: every pair).
+        #[arg(long)]
+        pairs: Option<String>,
+        /// Grid points per gene (thesis: 26).
+        #[arg(long, default_value_t = 26)]
+        points: usize,
+        #[arg(long)]
+        run_dir: Option<PathBuf>,
+        /// In-process workers (default: one per core); 0 waits for external workers.
+        #[arg(long)]
+        local_workers: Option<usize>,
+        #[command(flatten)]
+        network: NetworkArgs,
+    },
     /// Continue a run from its directory; ends exactly where an uninterrupted run would.
     Resume {
         run_dir: PathBuf,
@@ -222,6 +248,107 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             let optimisation = Optimisation::create(config, &dir, &run_id)?;
             eprintln!("run {run_id} in {}", dir.display());
             drive(optimisation, &dir, &network, local_workers)
+        }
+        Command::ResponseSurface {
+            config,
+            centre,
+            from,
+            pairs,
+            points,
+            run_dir,
+            local_workers,
+            network,
+        } => {
+            let base = match &config {
+                Some(path) => RunConfig::load(path)?,
+                None => RunConfig::embedded_default(),
+            };
+            let names: Vec<String> = base.genes.iter().map(|g| g.name.clone()).collect();
+            let centre: Vec<f64> = match (&centre, &from) {
+                (Some(text), _) => text
+                    .split(',')
+                    .map(|v| v.trim().parse::<f64>())
+                    .collect::<Result<_, _>>()
+                    .map_err(|e| ConfigError::Field {
+                        field: "--centre".into(),
+                        message: format!("{text:?}: {e}"),
+                    })?,
+                (None, Some(dir)) => {
+                    let path = dir.join("best.json");
+                    let text =
+                        std::fs::read_to_string(&path).map_err(|source| ConfigError::Io {
+                            path: path.display().to_string(),
+                            source,
+                        })?;
+                    let json: serde_json::Value = serde_json::from_str(&text)?;
+                    json["best"]["genome"]
+                        .as_array()
+                        .and_then(|a| a.iter().map(serde_json::Value::as_f64).collect())
+                        .ok_or_else(|| ConfigError::Field {
+                            field: "--from".into(),
+                            message: format!("{} holds no best design", path.display()),
+                        })?
+                }
+                (None, None) => {
+                    return Err(ConfigError::Field {
+                        field: "--centre".into(),
+                        message: "give the centre design (--centre) or a finished run (--from)"
+                            .into(),
+                    }
+                    .into());
+                }
+            };
+            let pairs = match &pairs {
+                Some(text) => quietwheel_master::surface::parse_pairs(text, &names)?,
+                None => quietwheel_master::surface::all_pairs(names.len()),
+            };
+            let run_id = new_run_id(&format!("{}-surfaces", base.run.name));
+            let dir = run_dir.unwrap_or_else(|| Path::new("runs").join(&run_id));
+            // Beside the run directory: the run directory must be new for the run store.
+            let population_file = std::path::absolute(dir.with_file_name(format!(
+                "{}.sweep_population.csv",
+                dir.file_name().and_then(|n| n.to_str()).unwrap_or("sweep")
+            )))?;
+            let (sweep, population) = quietwheel_master::surface::sweep_config(
+                &base,
+                &centre,
+                &pairs,
+                points,
+                &population_file,
+            )?;
+            sweep.validate()?;
+            quietwheel_master::surface::write_population(&population_file, &sweep, &population)?;
+            let optimisation = Optimisation::create(sweep.clone(), &dir, &run_id)?;
+            eprintln!(
+                "response surfaces: {} designs ({} pairs x {points} x {points}) in {}",
+                population.len(),
+                pairs.len(),
+                dir.display()
+            );
+            let code = drive(optimisation, &dir, &network, local_workers)?;
+            if code != ExitCode::SUCCESS {
+                return Ok(code);
+            }
+            let minima = quietwheel_master::surface::write_surfaces(
+                &dir,
+                &sweep,
+                &centre,
+                &pairs,
+                points,
+                &dir.join("surfaces"),
+            )?;
+            for m in &minima {
+                println!(
+                    "{} x {}: minimum {} = {:.4} at {:?} ({} infeasible)",
+                    names[m.pair.a],
+                    names[m.pair.b],
+                    sweep.run.objective,
+                    m.objective,
+                    m.genome,
+                    m.infeasible
+                );
+            }
+            Ok(ExitCode::SUCCESS)
         }
         Command::Resume {
             run_dir,
