@@ -276,6 +276,52 @@ fn response_surfaces_sweep_every_pair_through_the_workers() {
 }
 
 #[test]
+fn a_wheel_run_ends_with_its_report() {
+    let dir = scratch("report");
+    let config = dir.join("tiny.toml");
+    let text = include_str!("../configs/default.toml")
+        .replace("population = 20", "population = 6")
+        .replace("max_generations = 15", "max_generations = 1")
+        .replace("max_element_size = 0.014", "max_element_size = 0.02");
+    std::fs::write(&config, text).unwrap();
+    let run_dir = dir.join("run");
+    let run = master(&[
+        "optimise",
+        config.to_str().unwrap(),
+        "--run-dir",
+        run_dir.to_str().unwrap(),
+        "--no-multicast",
+        "--local-workers",
+        "2",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    for file in [
+        "convergence.svg",
+        "correlation.svg",
+        "sections.svg",
+        "swl.svg",
+        "summary.md",
+    ] {
+        assert!(
+            run_dir.join("report").join(file).is_file(),
+            "{file} missing"
+        );
+    }
+    let summary = std::fs::read_to_string(run_dir.join("report/summary.md")).unwrap();
+    assert!(summary.contains("| reference | 0.4500 |"), "{summary}");
+    assert!(summary.contains("| best |"), "{summary}");
+    // The report command rewrites it on demand.
+    std::fs::remove_file(run_dir.join("report/summary.md")).unwrap();
+    let run = master(&["report", run_dir.to_str().unwrap()]);
+    assert!(run.status.success());
+    assert!(run_dir.join("report/summary.md").is_file());
+}
+
+#[test]
 fn wheel_sections_are_written() {
     let out = scratch("wheel-sections");
     let run = master(&["wheel-sections", "--out", out.to_str().unwrap()]);

@@ -11,6 +11,7 @@ pub mod plot;
 pub mod rng;
 pub mod runner;
 pub mod store;
+pub mod study_report;
 pub mod surface;
 pub mod track_report;
 pub mod wheel_report;

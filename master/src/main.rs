@@ -65,6 +65,9 @@ enum Command {
         #[command(flatten)]
         network: NetworkArgs,
     },
+    /// Figures and a summary of a run (convergence, NF/LAW correlation, best vs reference
+    /// wheel) in <run dir>/report/; written at the end of every run, and on demand.
+    Report { run_dir: PathBuf },
     /// Continue a run from its directory; ends exactly where an uninterrupted run would.
     Resume {
         run_dir: PathBuf,
@@ -350,6 +353,11 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Command::Report { run_dir } => {
+            quietwheel_master::study_report::write_run_report(&run_dir)?;
+            println!("report in {}", run_dir.join("report").display());
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Resume {
             run_dir,
             local_workers,
@@ -577,6 +585,10 @@ fn drive(
 }
 
 fn report(summary: &Summary, dir: &Path) {
+    // Figures and summary; a failure here loses nothing of the run.
+    if let Err(e) = quietwheel_master::study_report::write_run_report(dir) {
+        tracing::warn!("the run report could not be written: {e:#}");
+    }
     println!(
         "run {} finished after {} generations ({:?}), {} designs evaluated",
         summary.run_id, summary.generations, summary.stopped, summary.evaluations

@@ -26,6 +26,8 @@ pub struct LineChart {
     pub x_label: String,
     pub y_label: String,
     pub log_x: bool,
+    /// Draw each point as a dot instead of joining them (a scatter plot).
+    pub scatter: bool,
     pub series: Vec<Series>,
 }
 
@@ -187,11 +189,22 @@ impl LineChart {
                 .filter(|p| usable(p))
                 .map(|&(x, y)| format!("{:.2},{:.2}", fx(x), fy(y)))
                 .collect();
-            let _ = writeln!(
-                svg,
-                r#"<polyline fill="none" stroke="{colour}" stroke-width="1.5" points="{}"/>"#,
-                path.join(" ")
-            );
+            if self.scatter {
+                for point in series.points.iter().filter(|p| usable(p)) {
+                    let _ = writeln!(
+                        svg,
+                        r#"<circle cx="{:.2}" cy="{:.2}" r="1.8" fill="{colour}" fill-opacity="0.6"/>"#,
+                        fx(point.0),
+                        fy(point.1)
+                    );
+                }
+            } else {
+                let _ = writeln!(
+                    svg,
+                    r#"<polyline fill="none" stroke="{colour}" stroke-width="1.5" points="{}"/>"#,
+                    path.join(" ")
+                );
+            }
             let ly = TOP + 16.0 + 16.0 * k as f64;
             let lx = LEFT + plot_w - 180.0;
             let _ = writeln!(
@@ -316,6 +329,7 @@ mod tests {
             x_label: "f [Hz]".into(),
             y_label: "dB".into(),
             log_x: true,
+            scatter: false,
             series: vec![
                 Series {
                     name: "one".into(),

@@ -151,6 +151,7 @@ pub fn write_track_report(config: &TrackConfig, grid: &[f64], dir: &Path) -> Res
         x_label: "frequency [Hz]".into(),
         y_label: "|H| [dB re 1 m/N]".into(),
         log_x: true,
+        scatter: false,
         series: vec![
             curve(
                 "vertical",
@@ -183,6 +184,7 @@ pub fn write_track_report(config: &TrackConfig, grid: &[f64], dir: &Path) -> Res
         x_label: "frequency [Hz]".into(),
         y_label: "decay rate [dB/m]".into(),
         log_x: true,
+        scatter: false,
         series: vec![
             curve(
                 "vertical",

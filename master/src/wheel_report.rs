@@ -349,6 +349,7 @@ fn receptance_chart(h: &WheelReceptance) -> LineChart {
         x_label: "frequency [Hz]".into(),
         y_label: "|H| [dB re 1 m/N]".into(),
         log_x: true,
+        scatter: false,
         series: vec![
             series("radial", 0, 0),
             series("axial", 1, 1),
@@ -822,6 +823,7 @@ pub fn write_noise_report(
         x_label: "one-third-octave band centre [Hz]".into(),
         y_label: "SWL [dB(A) re 1 pW]".into(),
         log_x: true,
+        scatter: false,
         series: vec![Series {
             name: "wheel".into(),
             points: noise
@@ -838,6 +840,7 @@ pub fn write_noise_report(
         x_label: "frequency [Hz]".into(),
         y_label: "force [dB re 1 N rms]".into(),
         log_x: true,
+        scatter: false,
         series: vec![
             Series {
                 name: "vertical".into(),

@@ -14,13 +14,13 @@
 //! (once per worker and config).
 
 use crate::acoustics::roughness::RoughnessSpectrum;
-use crate::acoustics::wheel_noise::{RollingConfig, RollingSetup, wheel_noise};
+use crate::acoustics::wheel_noise::{RollingConfig, RollingSetup, WheelNoise, wheel_noise};
 use crate::axisymmetric::Material;
 use crate::evaluation::{Evaluator, Outcome};
 use crate::track::{TimoshenkoTrack, TrackConfig};
 use crate::wheel::fatigue::{FatigueConfig, fatigue_check};
-use crate::wheel::modal::{ModalOptions, WheelModel};
-use crate::wheel::section::{WheelError, WheelGenes, WheelTemplate};
+use crate::wheel::modal::{Factorizations, ModalError, ModalOptions, ModalSolution, WheelModel};
+use crate::wheel::section::{WheelError, WheelGenes, WheelSection, WheelTemplate};
 use serde::{Deserialize, Serialize};
 
 /// Objective names of [`WheelSectionEvaluator`], in order.
@@ -189,49 +189,64 @@ impl WheelSectionEvaluator {
     }
 }
 
-impl Evaluator for WheelSectionEvaluator {
-    fn evaluate(&self, genome: &[f64]) -> Outcome {
-        let genes = match WheelGenes::from_genome(genome) {
-            Ok(genes) => genes,
-            Err(e) => {
-                return Outcome::Error {
-                    message: e.to_string(),
-                };
-            }
-        };
+/// A design through its modal analysis: the section, the model, the modes and the
+/// factorizations (for the static load cases).
+type Analysed = (WheelSection, WheelModel, ModalSolution, Factorizations);
+
+impl WheelSectionEvaluator {
+    /// Section and modal analysis of a genome, or the outcome that ends its evaluation
+    /// (unbuildable: infeasible; a numerical failure: error).
+    fn modal_analysis(&self, genome: &[f64]) -> Result<Analysed, Outcome> {
+        let genes = WheelGenes::from_genome(genome).map_err(|e| Outcome::Error {
+            message: e.to_string(),
+        })?;
         let section = match self.config.wheel.build(&genes) {
             Ok(section) => section,
             Err(e @ (WheelError::Unbuildable(_) | WheelError::NotFinite { .. })) => {
                 // No graded margin exists for geometry: -1 marks "not a wheel".
-                return Outcome::Infeasible {
+                return Err(Outcome::Infeasible {
                     reason: e.to_string(),
                     margin: -1.0,
                     diagnostics: Vec::new(),
-                };
+                });
             }
             Err(e) => {
-                return Outcome::Error {
+                return Err(Outcome::Error {
                     message: e.to_string(),
-                };
+                });
             }
+        };
+        let failed = |e: ModalError| Outcome::Error {
+            message: format!("modal analysis: {e}"),
+        };
+        let model =
+            WheelModel::new(&section, &self.material, &self.config.modal).map_err(failed)?;
+        let (solution, factors) = model.solve_keeping_factors().map_err(failed)?;
+        Ok((section, model, solution, factors))
+    }
+
+    /// The wheel's sound power spectrum of a genome (for reports), without the fatigue
+    /// check; `Err` carries the reason it has none.
+    pub fn wheel_noise_of(&self, genome: &[f64]) -> Result<(WheelSection, WheelNoise), String> {
+        let (section, _, solution, _) =
+            self.modal_analysis(genome)
+                .map_err(|outcome| match outcome {
+                    Outcome::Infeasible { reason, .. } => reason,
+                    Outcome::Error { message } => message,
+                    Outcome::Feasible { .. } => "feasible".into(),
+                })?;
+        let noise = wheel_noise(&self.rolling, &section, &solution.modes);
+        Ok((section, noise))
+    }
+}
+
+impl Evaluator for WheelSectionEvaluator {
+    fn evaluate(&self, genome: &[f64]) -> Outcome {
+        let (section, model, solution, mut factors) = match self.modal_analysis(genome) {
+            Ok(analysed) => analysed,
+            Err(outcome) => return outcome,
         };
         let mass = self.material.density * section.volume();
-        let model = match WheelModel::new(&section, &self.material, &self.config.modal) {
-            Ok(model) => model,
-            Err(e) => {
-                return Outcome::Error {
-                    message: format!("modal analysis: {e}"),
-                };
-            }
-        };
-        let (solution, mut factors) = match model.solve_keeping_factors() {
-            Ok(solved) => solved,
-            Err(e) => {
-                return Outcome::Error {
-                    message: format!("modal analysis: {e}"),
-                };
-            }
-        };
         // The death penalty (3.4), on the modal analysis's factorizations.
         let fatigue = match fatigue_check(&model, &mut factors, &self.config.fatigue) {
             Ok(fatigue) => fatigue,
