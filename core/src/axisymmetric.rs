@@ -325,6 +325,12 @@ mod tests {
                 / (2.0 * PI);
             let f = dense_frequencies(&mesh, &material, n, &free);
             let error = f[0] / exact - 1.0;
+            eprintln!(
+                "| {n} | {:.4} | {exact:.4} | {:+.3} % | {} dof |",
+                f[0],
+                100.0 * error,
+                3 * mesh.nodes.len()
+            );
             assert!(error.abs() < 0.01, "n = {n}: {} Hz vs {exact} Hz", f[0]);
         }
     }
