@@ -76,12 +76,17 @@ pub fn write_run_report(run_dir: &Path) -> Result<()> {
         ],
     };
     write_atomic(&out, "convergence.svg", convergence.to_svg().as_bytes())?;
+    let best_value = best_series.last().map_or(f64::NAN, |p| p.1);
+    let shown = if best_value.abs() < 0.01 {
+        format!("{best_value:.5e}")
+    } else {
+        format!("{best_value:.4}")
+    };
     let _ = writeln!(
         summary,
-        "{} generations; best {} = {:.4}.\n",
+        "{} generations; best {} = {shown}.\n",
         best_series.len(),
-        config.run.objective,
-        best_series.last().map_or(f64::NAN, |p| p.1)
+        config.run.objective
     );
     // Correlation of the NF-max and LAW-min objectives over every feasible design.
     let mut reader = csv::Reader::from_path(run_dir.join("evaluations.csv"))?;
