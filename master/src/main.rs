@@ -382,10 +382,7 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             step_hz,
             vtk_slices,
         } => {
-            let config = match &config {
-                Some(path) => wheel_report::load_modal_config(path)?,
-                None => wheel_report::ModalConfig::default(),
-            };
+            let config = wheel_report::modal_config_or_default(config.as_deref())?;
             if !(3..=720).contains(&vtk_slices) {
                 return Err(ConfigError::Field {
                     field: "--vtk-slices".into(),
@@ -418,10 +415,7 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             config,
             out,
         } => {
-            let config = match &config {
-                Some(path) => wheel_report::load_modal_config(path)?,
-                None => wheel_report::ModalConfig::default(),
-            };
+            let config = wheel_report::modal_config_or_default(config.as_deref())?;
             let section = wheel_section(
                 &config,
                 genome.as_deref(),
@@ -449,10 +443,7 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             max_hz,
             step_hz,
         } => {
-            let config = match &config {
-                Some(path) => wheel_report::load_modal_config(path)?,
-                None => wheel_report::ModalConfig::default(),
-            };
+            let config = wheel_report::modal_config_or_default(config.as_deref())?;
             let section = wheel_section(
                 &config,
                 genome.as_deref(),
@@ -476,10 +467,7 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::WheelSections { config, out } => {
-            let config = match &config {
-                Some(path) => wheel_report::load_modal_config(path)?,
-                None => wheel_report::ModalConfig::default(),
-            };
+            let config = wheel_report::modal_config_or_default(config.as_deref())?;
             wheel_report::write_wheel_sections(&config.wheel, &out)?;
             println!("wheel sections in {}", out.display());
             Ok(ExitCode::SUCCESS)

@@ -148,6 +148,11 @@ pub fn load_modal_config(path: &Path) -> Result<ModalConfig, ConfigError> {
     Ok(config)
 }
 
+/// The config at `path`, or the defaults without one.
+pub fn modal_config_or_default(path: Option<&Path>) -> Result<ModalConfig, ConfigError> {
+    path.map_or_else(|| Ok(ModalConfig::default()), load_modal_config)
+}
+
 /// Parses `x1,x2,x3,x4`.
 pub fn parse_genome(text: &str) -> Result<WheelGenes, ConfigError> {
     let bad = |message: String| ConfigError::Field {

@@ -109,6 +109,17 @@ impl Lanczos {
         self.alpha.len()
     }
 
+    /// Removes from `z` its components along the basis in the M inner product (classical
+    /// Gram-Schmidt, twice: full re-orthogonalisation).
+    fn orthogonalise(&self, z: &mut [f64]) {
+        for _ in 0..2 {
+            for (v, mv) in self.basis.iter().zip(&self.mass_basis) {
+                let c = dot(z, mv);
+                axpy(-c, v, z);
+            }
+        }
+    }
+
     /// A new direction M-orthogonal to the basis, M-normalised.
     fn fresh_direction(
         &mut self,
@@ -116,12 +127,7 @@ impl Lanczos {
     ) -> Result<(Vec<f64>, Vec<f64>), LanczosError> {
         let n = pencil.dim();
         let mut z = random_vector(&mut self.rng, n);
-        for _ in 0..2 {
-            for (v, mv) in self.basis.iter().zip(&self.mass_basis) {
-                let c = dot(&z, mv);
-                axpy(-c, v, &mut z);
-            }
-        }
+        self.orthogonalise(&mut z);
         let mut mz = vec![0.0; n];
         pencil.mass(&z, &mut mz);
         let norm = dot(&z, &mz);
@@ -174,13 +180,7 @@ impl Lanczos {
             self.alpha.push(a);
             self.basis.push(q);
             self.mass_basis.push(mq);
-            // Full re-orthogonalisation in the M inner product (twice is enough).
-            for _ in 0..2 {
-                for (v, mv) in self.basis.iter().zip(&self.mass_basis) {
-                    let c = dot(&z, mv);
-                    axpy(-c, v, &mut z);
-                }
-            }
+            self.orthogonalise(&mut z);
             let mut mz = vec![0.0; n];
             pencil.mass(&z, &mut mz);
             let b2 = dot(&z, &mz);

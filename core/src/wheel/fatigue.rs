@@ -260,25 +260,24 @@ fn patch_points(
             LoadPoint::Tread { z } => boundary_crossings(&model.mesh, edges, 0, z + o * half)
                 .into_iter()
                 .max_by(|a, b| a.point.1.total_cmp(&b.point.1)),
-            // At this radius above the tread, the flange's faces: the flank has the
-            // larger z of the two, the back the smaller.
-            LoadPoint::FlangeFlank { height } => boundary_crossings(
-                &model.mesh,
-                edges,
-                1,
-                section.wheel_radius + height + o * half,
-            )
-            .into_iter()
-            .filter(|p| p.point.0 < section.contact_point.0)
-            .max_by(|a, b| a.point.0.total_cmp(&b.point.0)),
-            LoadPoint::FlangeBack { height } => boundary_crossings(
-                &model.mesh,
-                edges,
-                1,
-                section.wheel_radius + height + o * half,
-            )
-            .into_iter()
-            .min_by(|a, b| a.point.0.total_cmp(&b.point.0)),
+            // At this radius above the tread, the flange's faces (flange-side of the
+            // rolling circle): the flank has the larger z of the two, the back the smaller.
+            LoadPoint::FlangeFlank { height } | LoadPoint::FlangeBack { height } => {
+                let flange = boundary_crossings(
+                    &model.mesh,
+                    edges,
+                    1,
+                    section.wheel_radius + height + o * half,
+                )
+                .into_iter()
+                .filter(|p| p.point.0 < section.contact_point.0);
+                let by_z = |a: &BoundaryProbe, b: &BoundaryProbe| a.point.0.total_cmp(&b.point.0);
+                if matches!(point, LoadPoint::FlangeFlank { .. }) {
+                    flange.max_by(by_z)
+                } else {
+                    flange.min_by(by_z)
+                }
+            }
         };
         let probe = probe.ok_or_else(|| {
             ModalError::Section(format!(
