@@ -196,38 +196,67 @@ pub struct FatigueResult {
 /// cos(n theta), (t_rt, t_zt) sin(n theta).
 type NodalStress = Vec<[f64; 6]>;
 
-/// Applied loads as full generalised-force vectors of one harmonic, one per case.
-pub fn load_vectors(
-    model: &WheelModel,
-    config: &FatigueConfig,
-    harmonic: u32,
-) -> Result<Vec<Vec<f64>>, ModalError> {
-    let edges = model.mesh.boundary_edges();
-    let total = 3 * model.mesh.nodes.len();
-    let a = config.patch_half_length;
-    let mut vectors = Vec::with_capacity(config.cases.len());
-    for case in &config.cases {
-        let mut f = vec![0.0; total];
-        for load in &case.loads {
-            let Patch { points, dof, sign } = patch_points(model, &edges, load.point, a)?;
-            let force = sign * load.factor * config.half_axle_load;
-            let radius = points[2].1.point.1;
-            let beta = a / radius;
-            let n = f64::from(harmonic);
-            let sinc = if harmonic == 0 {
-                1.0
-            } else {
-                (n * beta).sin() / (n * beta)
-            };
-            for (weight, probe) in &points {
-                for k in 0..3 {
-                    f[3 * probe.nodes[k] + dof] += force * sinc * weight * probe.weights[k];
-                }
+/// The load cases' patches on the section, located once and used for every harmonic.
+pub struct LoadCases {
+    /// Per case: the loads' patches and forces [N] (signed along the loaded dof).
+    cases: Vec<Vec<(Patch, f64)>>,
+    beta: Vec<Vec<f64>>,
+    dofs: usize,
+}
+
+impl LoadCases {
+    /// Locates every load's patch on the model's boundary.
+    pub fn new(model: &WheelModel, config: &FatigueConfig) -> Result<Self, ModalError> {
+        let edges = model.mesh.boundary_edges();
+        let a = config.patch_half_length;
+        let mut cases = Vec::with_capacity(config.cases.len());
+        let mut beta = Vec::with_capacity(config.cases.len());
+        for case in &config.cases {
+            let mut loads = Vec::with_capacity(case.loads.len());
+            let mut angles = Vec::with_capacity(case.loads.len());
+            for load in &case.loads {
+                let patch = patch_points(model, &edges, load.point, a)?;
+                let force = patch.sign * load.factor * config.half_axle_load;
+                // Half angle of the patch along the circumference at its radius.
+                angles.push(a / patch.points[2].1.point.1);
+                loads.push((patch, force));
             }
+            cases.push(loads);
+            beta.push(angles);
         }
-        vectors.push(f);
+        Ok(Self {
+            cases,
+            beta,
+            dofs: 3 * model.mesh.nodes.len(),
+        })
     }
-    Ok(vectors)
+
+    /// Generalised-force vectors of harmonic `harmonic` (full dof vectors), one per case:
+    /// `F sinc(n beta)` spread over each patch.
+    pub fn vectors(&self, harmonic: u32) -> Vec<Vec<f64>> {
+        let n = f64::from(harmonic);
+        self.cases
+            .iter()
+            .zip(&self.beta)
+            .map(|(loads, angles)| {
+                let mut f = vec![0.0; self.dofs];
+                for ((patch, force), &beta) in loads.iter().zip(angles) {
+                    let sinc = if harmonic == 0 {
+                        1.0
+                    } else {
+                        (n * beta).sin() / (n * beta)
+                    };
+                    for (weight, probe) in &patch.points {
+                        for k in 0..3 {
+                            f[3 * probe.nodes[k] + patch.dof] +=
+                                force * sinc * weight * probe.weights[k];
+                        }
+                    }
+                }
+                f
+            })
+            .collect()
+    }
 }
 
 /// A load patch: boundary points with their weights, the loaded dof (0 radial, 2 axial)
@@ -386,8 +415,9 @@ pub fn fatigue_check(
         .collect();
     // stress[case][harmonic][web node]
     let mut stress: Vec<Vec<Vec<[f64; 6]>>> = vec![Vec::new(); cases];
+    let load_cases = LoadCases::new(model, config)?;
     for harmonic in 0..=config.max_harmonic {
-        let loads = load_vectors(model, config, harmonic)?;
+        let loads = load_cases.vectors(harmonic);
         let displacements = model.static_displacements(factors, harmonic, &loads)?;
         let fields: Vec<&[f64]> = displacements.iter().map(Vec::as_slice).collect();
         let nodal = nodal_stresses_of(model, harmonic, &fields, &elements);
@@ -620,7 +650,7 @@ mod tests {
             .filter(|&d| model.free[d].is_none())
             .collect();
         for (harmonic, case) in [(1u32, 0usize), (0, 1), (1, 2)] {
-            let loads = load_vectors(&model, &config, harmonic).unwrap();
+            let loads = LoadCases::new(&model, &config).unwrap().vectors(harmonic);
             let u = model
                 .static_displacements(&mut factors, harmonic, &loads[case..=case])
                 .unwrap();
