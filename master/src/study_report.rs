@@ -2,7 +2,8 @@
 //! 4.4): convergence of the best and mean objective, every evaluated design's NF-max
 //! objective against its LAW-min objective (the correlation study of 4.4.4), and for the
 //! wheel section problem the best design against the reference (cross-sections, band
-//! spectra, levels, mass, fatigue margin) beside the thesis's reported results.
+//! spectra, natural-frequency distributions, levels, mass) beside the thesis's reported
+//! results.
 
 use crate::config::RunConfig;
 use crate::plot::{LineChart, Series, sections_svg};
@@ -31,8 +32,8 @@ fn correlation(points: &[(f64, f64)]) -> f64 {
 }
 
 /// Writes `<run dir>/report/`: convergence.svg, correlation.svg (when the run records
-/// both objectives), and for the wheel section problem sections.svg, swl.svg and
-/// summary.md.
+/// both objectives), and for the wheel section problem sections.svg, swl.svg,
+/// frequencies.svg and summary.md.
 pub fn write_run_report(run_dir: &Path) -> Result<()> {
     let config = RunConfig::load(&run_dir.join("run.toml"))?;
     let out = run_dir.join("report");
@@ -140,10 +141,10 @@ pub fn write_run_report(run_dir: &Path) -> Result<()> {
             let evaluator = WheelSectionEvaluator::new(problem.as_ref().clone())
                 .map_err(|(field, message)| anyhow::anyhow!("{field}: {message}"))?;
             let reference = WheelGenes::REFERENCE.to_genome();
-            let (ref_section, ref_noise) = evaluator
+            let (ref_section, ref_modes, ref_noise) = evaluator
                 .wheel_noise_of(&reference)
                 .map_err(|e| anyhow::anyhow!("reference wheel: {e}"))?;
-            let (best_section, best_noise) = evaluator
+            let (best_section, best_modes, best_noise) = evaluator
                 .wheel_noise_of(&genome)
                 .map_err(|e| anyhow::anyhow!("best design: {e}"))?;
             write_atomic(
@@ -180,6 +181,37 @@ pub fn write_run_report(run_dir: &Path) -> Result<()> {
                 ],
             };
             write_atomic(&out, "swl.svg", chart.to_svg().as_bytes())?;
+            // Natural-frequency distribution (thesis Fig. 4.20-4.21): frequency against the
+            // 3D mode number, pairs counted twice.
+            let distribution = |name: &str, modes: &[quietwheel_core::wheel::Mode]| {
+                let mean = modes
+                    .iter()
+                    .map(|m| m.frequency_hz * m.multiplicity as f64)
+                    .sum::<f64>()
+                    / modes.iter().map(|m| m.multiplicity as f64).sum::<f64>();
+                Series {
+                    name: format!("{name} (mean {mean:.0} Hz)"),
+                    points: modes
+                        .iter()
+                        .flat_map(|m| {
+                            (0..m.multiplicity)
+                                .map(move |k| ((m.number + k) as f64, m.frequency_hz))
+                        })
+                        .collect(),
+                }
+            };
+            let chart = LineChart {
+                title: "Natural frequencies: best design and reference".into(),
+                x_label: "mode number (pairs counted twice)".into(),
+                y_label: "frequency [Hz]".into(),
+                log_x: false,
+                scatter: true,
+                series: vec![
+                    distribution("reference", &ref_modes),
+                    distribution("best", &best_modes),
+                ],
+            };
+            write_atomic(&out, "frequencies.svg", chart.to_svg().as_bytes())?;
             let density = problem.material.map_or(7850.0, |m| m.density);
             let _ = writeln!(
                 summary,

@@ -19,7 +19,9 @@ use crate::axisymmetric::Material;
 use crate::evaluation::{Evaluator, Outcome};
 use crate::track::{TimoshenkoTrack, TrackConfig};
 use crate::wheel::fatigue::{FatigueConfig, fatigue_check};
-use crate::wheel::modal::{Factorizations, ModalError, ModalOptions, ModalSolution, WheelModel};
+use crate::wheel::modal::{
+    Factorizations, ModalError, ModalOptions, ModalSolution, Mode, WheelModel,
+};
 use crate::wheel::section::{WheelError, WheelGenes, WheelSection, WheelTemplate};
 use serde::{Deserialize, Serialize};
 
@@ -225,9 +227,12 @@ impl WheelSectionEvaluator {
         Ok((section, model, solution, factors))
     }
 
-    /// The wheel's sound power spectrum of a genome (for reports), without the fatigue
-    /// check; `Err` carries the reason it has none.
-    pub fn wheel_noise_of(&self, genome: &[f64]) -> Result<(WheelSection, WheelNoise), String> {
+    /// The wheel's modes and sound power spectrum of a genome (for reports), without the
+    /// fatigue check; `Err` carries the reason it has none.
+    pub fn wheel_noise_of(
+        &self,
+        genome: &[f64],
+    ) -> Result<(WheelSection, Vec<Mode>, WheelNoise), String> {
         let (section, _, solution, _) =
             self.modal_analysis(genome)
                 .map_err(|outcome| match outcome {
@@ -236,7 +241,7 @@ impl WheelSectionEvaluator {
                     Outcome::Feasible { .. } => "feasible".into(),
                 })?;
         let noise = wheel_noise(&self.rolling, &section, &solution.modes);
-        Ok((section, noise))
+        Ok((section, solution.modes, noise))
     }
 }
 
