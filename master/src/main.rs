@@ -91,12 +91,8 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "track")]
         out: PathBuf,
-        #[arg(long, default_value_t = 50.0)]
-        min_hz: f64,
-        #[arg(long, default_value_t = 5000.0)]
-        max_hz: f64,
-        #[arg(long, default_value_t = 1.0)]
-        step_hz: f64,
+        #[command(flatten)]
+        grid: GridArgs,
     },
     /// Print the default track config (thesis Table 4.2).
     DefaultTrackConfig,
@@ -104,27 +100,12 @@ enum Command {
     /// receptances (CSV, SVG). The wheel is a genome (default: the thesis's reference)
     /// or an outline file with its landmarks.
     Modal {
-        /// Genes x1,x2,x3,x4 [m, m, -, m] of the parametric section (thesis Table 3.2).
-        #[arg(long, conflicts_with_all = ["outline", "landmarks"])]
-        genome: Option<String>,
-        /// A section outline file (format: docs/wheel-geometry.md); needs --landmarks.
-        #[arg(long, requires = "landmarks")]
-        outline: Option<PathBuf>,
-        /// Landmarks of the outline (bore, radii, rings, contact point; TOML).
-        #[arg(long, requires = "outline")]
-        landmarks: Option<PathBuf>,
-        /// Wheel template, modal options and material (TOML; see
-        /// `quietwheel-master default-modal-config`).
-        #[arg(long)]
-        config: Option<PathBuf>,
+        #[command(flatten)]
+        wheel: WheelInput,
         #[arg(long, default_value = "modal")]
         out: PathBuf,
-        #[arg(long, default_value_t = 50.0)]
-        min_hz: f64,
-        #[arg(long, default_value_t = 5000.0)]
-        max_hz: f64,
-        #[arg(long, default_value_t = 1.0)]
-        step_hz: f64,
+        #[command(flatten)]
+        grid: GridArgs,
         /// Angular slices of the 3D mode-shape reconstruction.
         #[arg(long, default_value_t = 36)]
         vtk_slices: usize,
@@ -132,38 +113,20 @@ enum Command {
     /// EN 13979-1 fatigue check of one wheel: summary (JSON), stress range per node (CSV),
     /// maps of the section (SVG, VTK). Exit status 0 whether or not the wheel passes.
     Fatigue {
-        #[arg(long, conflicts_with_all = ["outline", "landmarks"])]
-        genome: Option<String>,
-        #[arg(long, requires = "landmarks")]
-        outline: Option<PathBuf>,
-        #[arg(long, requires = "outline")]
-        landmarks: Option<PathBuf>,
-        /// Wheel template, modal options (mesh), material and fatigue options (TOML).
-        #[arg(long)]
-        config: Option<PathBuf>,
+        #[command(flatten)]
+        wheel: WheelInput,
         #[arg(long, default_value = "fatigue")]
         out: PathBuf,
     },
     /// Wheel rolling noise of one wheel on the config's Timoshenko track: band SWL, L_A,W,
     /// mode shares, contact force (CSV, JSON, SVG). Rail and sleeper are not computed yet.
     Noise {
-        #[arg(long, conflicts_with_all = ["outline", "landmarks"])]
-        genome: Option<String>,
-        #[arg(long, requires = "landmarks")]
-        outline: Option<PathBuf>,
-        #[arg(long, requires = "outline")]
-        landmarks: Option<PathBuf>,
-        /// Wheel, modal, material, track, rolling and roughness options (TOML).
-        #[arg(long)]
-        config: Option<PathBuf>,
+        #[command(flatten)]
+        wheel: WheelInput,
         #[arg(long, default_value = "noise")]
         out: PathBuf,
-        #[arg(long, default_value_t = 50.0)]
-        min_hz: f64,
-        #[arg(long, default_value_t = 5000.0)]
-        max_hz: f64,
-        #[arg(long, default_value_t = 1.0)]
-        step_hz: f64,
+        #[command(flatten)]
+        grid: GridArgs,
     },
     /// Print the default modal config (wheel template, modal options, material).
     DefaultModalConfig,
@@ -372,17 +335,11 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Modal {
-            genome,
-            outline,
-            landmarks,
-            config,
+            wheel,
             out,
-            min_hz,
-            max_hz,
-            step_hz,
+            grid,
             vtk_slices,
         } => {
-            let config = wheel_report::modal_config_or_default(config.as_deref())?;
             if !(3..=720).contains(&vtk_slices) {
                 return Err(ConfigError::Field {
                     field: "--vtk-slices".into(),
@@ -390,13 +347,8 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
                 }
                 .into());
             }
-            let section = wheel_section(
-                &config,
-                genome.as_deref(),
-                outline.as_deref(),
-                landmarks.as_deref(),
-            )?;
-            let grid = track_report::frequency_grid(min_hz, max_hz, step_hz)?;
+            let (config, section) = wheel.load()?;
+            let grid = grid.frequencies()?;
             let solution =
                 wheel_report::write_modal_report(&section, &config, &grid, vtk_slices, &out)?;
             println!(
@@ -408,20 +360,8 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Fatigue {
-            genome,
-            outline,
-            landmarks,
-            config,
-            out,
-        } => {
-            let config = wheel_report::modal_config_or_default(config.as_deref())?;
-            let section = wheel_section(
-                &config,
-                genome.as_deref(),
-                outline.as_deref(),
-                landmarks.as_deref(),
-            )?;
+        Command::Fatigue { wheel, out } => {
+            let (config, section) = wheel.load()?;
             let result = wheel_report::write_fatigue_report(&section, &config, &out)?;
             println!(
                 "largest stress range {:.1} MPa (permissible {:.0} MPa): margin {:.3}, {}; report in {}",
@@ -433,24 +373,9 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Noise {
-            genome,
-            outline,
-            landmarks,
-            config,
-            out,
-            min_hz,
-            max_hz,
-            step_hz,
-        } => {
-            let config = wheel_report::modal_config_or_default(config.as_deref())?;
-            let section = wheel_section(
-                &config,
-                genome.as_deref(),
-                outline.as_deref(),
-                landmarks.as_deref(),
-            )?;
-            let grid = track_report::frequency_grid(min_hz, max_hz, step_hz)?;
+        Command::Noise { wheel, out, grid } => {
+            let (config, section) = wheel.load()?;
+            let grid = grid.frequencies()?;
             let noise = wheel_report::write_noise_report(&section, &config, &grid, &out)?;
             println!(
                 "L_A,W = {:.2} dB(A); report in {}",
@@ -479,18 +404,12 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Track {
-            config,
-            out,
-            min_hz,
-            max_hz,
-            step_hz,
-        } => {
+        Command::Track { config, out, grid } => {
             let config = match &config {
                 Some(path) => track_report::load_track_config(path)?,
                 None => quietwheel_core::track::TrackConfig::default(),
             };
-            let grid = track_report::frequency_grid(min_hz, max_hz, step_hz)?;
+            let grid = grid.frequencies()?;
             track_report::write_track_report(&config, &grid, &out)?;
             println!("track receptances and decay rates in {}", out.display());
             Ok(ExitCode::SUCCESS)
@@ -503,27 +422,66 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
     }
 }
 
-/// The wheel of a `modal` or `fatigue` command: an outline with landmarks, or a genome
-/// (default: the thesis's reference).
-fn wheel_section(
-    config: &wheel_report::ModalConfig,
-    genome: Option<&str>,
-    outline: Option<&Path>,
-    landmarks: Option<&Path>,
-) -> anyhow::Result<quietwheel_core::wheel::WheelSection> {
-    Ok(match (outline, landmarks) {
-        (Some(outline), Some(landmarks)) => wheel_report::load_section(outline, landmarks)?,
-        _ => {
-            let genes = match genome {
-                Some(text) => wheel_report::parse_genome(text)?,
-                None => quietwheel_core::wheel::WheelGenes::REFERENCE,
-            };
-            config.wheel.build(&genes).map_err(|e| ConfigError::Field {
-                field: "--genome".into(),
-                message: e.to_string(),
-            })?
-        }
-    })
+/// The wheel of a `modal`, `fatigue` or `noise` command and its options.
+#[derive(clap::Args, Debug)]
+struct WheelInput {
+    /// Genes x1,x2,x3,x4 [m, m, -, m] of the parametric section (thesis Table 3.2;
+    /// default: the thesis's reference).
+    #[arg(long, conflicts_with_all = ["outline", "landmarks"])]
+    genome: Option<String>,
+    /// A section outline file (format: docs/wheel-geometry.md); needs --landmarks.
+    #[arg(long, requires = "landmarks")]
+    outline: Option<PathBuf>,
+    /// Landmarks of the outline (bore, radii, rings, contact point; TOML).
+    #[arg(long, requires = "outline")]
+    landmarks: Option<PathBuf>,
+    /// Wheel template, modal, material, fatigue, track, rolling and roughness options
+    /// (TOML; see `quietwheel-master default-modal-config`).
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+impl WheelInput {
+    /// The options and the section: an outline with landmarks, or a genome.
+    fn load(
+        &self,
+    ) -> anyhow::Result<(
+        wheel_report::ModalConfig,
+        quietwheel_core::wheel::WheelSection,
+    )> {
+        let config = wheel_report::modal_config_or_default(self.config.as_deref())?;
+        let section = match (&self.outline, &self.landmarks) {
+            (Some(outline), Some(landmarks)) => wheel_report::load_section(outline, landmarks)?,
+            _ => {
+                let genes = match &self.genome {
+                    Some(text) => wheel_report::parse_genome(text)?,
+                    None => quietwheel_core::wheel::WheelGenes::REFERENCE,
+                };
+                config.wheel.build(&genes).map_err(|e| ConfigError::Field {
+                    field: "--genome".into(),
+                    message: e.to_string(),
+                })?
+            }
+        };
+        Ok((config, section))
+    }
+}
+
+/// A frequency grid on the command line [Hz].
+#[derive(clap::Args, Debug)]
+struct GridArgs {
+    #[arg(long, default_value_t = 50.0)]
+    min_hz: f64,
+    #[arg(long, default_value_t = 5000.0)]
+    max_hz: f64,
+    #[arg(long, default_value_t = 1.0)]
+    step_hz: f64,
+}
+
+impl GridArgs {
+    fn frequencies(&self) -> Result<Vec<f64>, ConfigError> {
+        track_report::frequency_grid(self.min_hz, self.max_hz, self.step_hz)
+    }
 }
 
 fn drive(

@@ -8,9 +8,9 @@
 use crate::config::RunConfig;
 use crate::plot::{LineChart, Series, sections_svg};
 use crate::store::write_atomic;
+use crate::wheel_report::swl_series;
 use anyhow::{Context, Result};
 use quietwheel_core::Problem;
-use quietwheel_core::acoustics::bands::band_centre;
 use quietwheel_core::wheel::WheelGenes;
 use quietwheel_core::wheel::problem::WheelSectionEvaluator;
 use std::fmt::Write;
@@ -160,14 +160,8 @@ pub fn write_run_report(run_dir: &Path) -> Result<()> {
                 .as_bytes(),
             )?;
             let spectrum =
-                |name: &str, noise: &quietwheel_core::acoustics::wheel_noise::WheelNoise| Series {
-                    name: format!("{name} ({:.2} dB(A))", noise.law),
-                    points: noise
-                        .bands
-                        .iter()
-                        .zip(&noise.swl_a)
-                        .map(|(&b, &l)| (band_centre(b), l))
-                        .collect(),
+                |name: &str, noise: &quietwheel_core::acoustics::wheel_noise::WheelNoise| {
+                    swl_series(format!("{name} ({:.2} dB(A))", noise.law), noise)
                 };
             let chart = LineChart {
                 title: "Wheel sound power: best design and reference".into(),

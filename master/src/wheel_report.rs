@@ -295,47 +295,64 @@ ring1_axial,ring2_axial,ring3_axial,ring4_axial,ring5_axial,ring6_axial\n",
 
 const DIRECTIONS: [&str; 3] = ["radial", "axial", "circumferential"];
 
-fn point_csv(h: &WheelReceptance) -> String {
+/// A table of complex values per frequency: `names` give the columns (each as _re, _im).
+fn complex_table<'a, R>(h: &WheelReceptance, names: &[String], rows: R) -> String
+where
+    R: Iterator<Item = Vec<&'a Complex64>>,
+{
     let mut csv = String::from("frequency_hz");
-    for j in DIRECTIONS {
-        for k in DIRECTIONS {
-            let _ = write!(csv, ",{j}_{k}_re,{j}_{k}_im");
-        }
+    for name in names {
+        let _ = write!(csv, ",{name}_re,{name}_im");
     }
     csv.push('\n');
-    for (f, point) in h.frequencies_hz.iter().zip(&h.point) {
+    for (f, values) in h.frequencies_hz.iter().zip(rows) {
         let _ = write!(csv, "{f}");
-        for row in point {
-            for value in row {
-                let _ = write!(csv, ",{},{}", value.re, value.im);
-            }
+        for value in values {
+            let _ = write!(csv, ",{},{}", value.re, value.im);
         }
         csv.push('\n');
     }
     csv
 }
 
+fn point_csv(h: &WheelReceptance) -> String {
+    let names: Vec<String> = DIRECTIONS
+        .iter()
+        .flat_map(|j| DIRECTIONS.iter().map(move |k| format!("{j}_{k}")))
+        .collect();
+    complex_table(
+        h,
+        &names,
+        h.point.iter().map(|p| p.iter().flatten().collect()),
+    )
+}
+
 fn rings_csv(h: &WheelReceptance) -> String {
-    let mut csv = String::from("frequency_hz");
-    for ring in 1..=6 {
-        for k in DIRECTIONS {
-            let _ = write!(
-                csv,
-                ",ring{ring}_axial_per_{k}_re,ring{ring}_axial_per_{k}_im"
-            );
-        }
+    let names: Vec<String> = (1..=6)
+        .flat_map(|ring| {
+            DIRECTIONS
+                .iter()
+                .map(move |k| format!("ring{ring}_axial_per_{k}"))
+        })
+        .collect();
+    complex_table(
+        h,
+        &names,
+        h.rings.iter().map(|r| r.iter().flatten().collect()),
+    )
+}
+
+/// A-weighted band levels of a wheel noise result as a chart series.
+pub fn swl_series(name: String, noise: &WheelNoise) -> Series {
+    Series {
+        name,
+        points: noise
+            .bands
+            .iter()
+            .zip(&noise.swl_a)
+            .map(|(&b, &l)| (band_centre(b), l))
+            .collect(),
     }
-    csv.push('\n');
-    for (f, rings) in h.frequencies_hz.iter().zip(&h.rings) {
-        let _ = write!(csv, "{f}");
-        for row in rings {
-            for value in row {
-                let _ = write!(csv, ",{},{}", value.re, value.im);
-            }
-        }
-        csv.push('\n');
-    }
-    csv
 }
 
 fn receptance_chart(h: &WheelReceptance) -> LineChart {
@@ -829,15 +846,7 @@ pub fn write_noise_report(
         y_label: "SWL [dB(A) re 1 pW]".into(),
         log_x: true,
         scatter: false,
-        series: vec![Series {
-            name: "wheel".into(),
-            points: noise
-                .bands
-                .iter()
-                .zip(&noise.swl_a)
-                .map(|(&b, &l)| (band_centre(b), l))
-                .collect(),
-        }],
+        series: vec![swl_series("wheel".into(), &noise)],
     };
     write_atomic(dir, "wheel_swl.svg", chart.to_svg().as_bytes())?;
     let force_chart = LineChart {
