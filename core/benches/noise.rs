@@ -27,7 +27,7 @@ fn main() {
         .expect("grid within the validity limit");
     let setup = RollingSetup::new(
         RollingConfig::default(),
-        table,
+        std::sync::Arc::new(table),
         0.3,
         &RoughnessSpectrum::cnossos_cast_iron_wheel(),
         &RoughnessSpectrum::iso3095_rail_limit(),

@@ -1,13 +1,18 @@
-//! Benchmark of the per-track work: the Timoshenko receptances and waves, vertical and
-//! lateral, over 50-5000 Hz at 1 Hz (4951 frequencies). Run with
-//! `cargo bench -p quietwheel-core --bench track`.
+//! Benchmark of the per-track work over 50-5000 Hz at 1 Hz (4951 frequencies): the
+//! Timoshenko receptances and waves, vertical and lateral; and the deformable cross-section
+//! model of UIC54 (10 mm mesh) by stage: mesh and matrices, reduced basis, and the waves
+//! and receptances of every line. Run with `cargo bench -p quietwheel-core --bench track`.
 
+use quietwheel_core::track::deformable::DeformableTrack;
+use quietwheel_core::track::rail_profile::RailProfile;
+use quietwheel_core::track::slice::{RailMaterial, RailSlice};
 use quietwheel_core::track::{TimoshenkoTrack, TrackConfig};
 use std::hint::black_box;
 use std::time::Instant;
 
 fn main() {
-    let track = TimoshenkoTrack::new(&TrackConfig::default()).expect("default track");
+    let config = TrackConfig::default();
+    let track = TimoshenkoTrack::new(&config).expect("default track");
     let grid: Vec<f64> = (50..=5000).map(f64::from).collect();
     let mut times = Vec::new();
     for _ in 0..50 {
@@ -26,4 +31,35 @@ fn main() {
         times[0],
         times[times.len() - 1]
     );
+
+    let outline = RailProfile::uic54().outline().expect("UIC54 outline");
+    let options = &config.deformable;
+    let material = RailMaterial {
+        youngs_modulus: config.rail.youngs_modulus,
+        poisson_ratio: config.rail.poisson_ratio,
+        density: config.rail.density,
+    };
+    for run in 0..3 {
+        let start = Instant::now();
+        let slice = RailSlice::new(&outline, options.max_element_size, &material, 0.0)
+            .expect("UIC54 slice");
+        let slice_ms = start.elapsed().as_secs_f64() * 1e3;
+        black_box(&slice);
+        let start = Instant::now();
+        let model = DeformableTrack::new(&config, &outline, options).expect("deformable track");
+        let build_ms = start.elapsed().as_secs_f64() * 1e3;
+        let start = Instant::now();
+        for &f in &grid {
+            black_box(model.solve(black_box(f)).expect("waves"));
+        }
+        let lines_s = start.elapsed().as_secs_f64();
+        println!(
+            "deformable track run {run}: {} face dofs -> {} basis vectors; mesh + matrices {slice_ms:.1} ms, whole model (incl. basis) {build_ms:.1} ms, {} lines {lines_s:.2} s ({:.3} ms per line), total {:.2} s",
+            model.full_size(),
+            model.reduced_size(),
+            grid.len(),
+            lines_s * 1e3 / grid.len() as f64,
+            lines_s + build_ms * 1e-3
+        );
+    }
 }

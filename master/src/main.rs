@@ -83,7 +83,8 @@ enum Command {
     DefaultConfig,
     /// Benchmark the dispatch of trivial jobs through the workers on the network.
     BenchDispatch(bench::BenchArgs),
-    /// Track receptances and decay rates (Timoshenko beam) as CSV and SVG.
+    /// Track receptances and decay rates as CSV and SVG (Timoshenko beam, or the deformable
+    /// cross-section model with `model = "deformable"`, which also writes its waves).
     Track {
         /// Track config (TOML; default: the thesis's Table 4.2 track, see
         /// `quietwheel-master default-track-config`).

@@ -1,14 +1,16 @@
 //! The `track` command: receptances and decay rates of a track configuration (thesis
-//! 2.4.1-2.4.2, Table 4.2 by default) on a frequency grid, written as CSV and SVG.
+//! 2.4.1-2.4.3, Table 4.2 by default; Timoshenko beam or deformable cross-section model) on
+//! a frequency grid, written as CSV and SVG.
 
 use crate::config::ConfigError;
 use crate::plot::{LineChart, Series};
 use crate::store::write_atomic;
 use anyhow::{Context, Result};
-use quietwheel_core::track::timoshenko::TrackTable;
-use quietwheel_core::track::{TimoshenkoTrack, TrackConfig};
+use quietwheel_core::track::table::TrackError;
+use quietwheel_core::track::{TrackConfig, TrackModel, TrackTable, track_table};
 use std::fmt::Write;
 use std::path::Path;
+use std::sync::Arc;
 
 /// ISO 3095:2013 lower limits of the track decay rate, drawn for comparison.
 const ISO_3095_DECAY: &str = include_str!("../../core/data/track_decay_iso3095_limit.csv");
@@ -95,16 +97,33 @@ pub fn write_rail_profiles(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Computes the Timoshenko track on `grid` and writes the report into `dir`.
-pub fn write_track_report(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<TrackTable> {
-    let track = TimoshenkoTrack::new(config).map_err(|e| ConfigError::Field {
-        field: e.field,
-        message: e.message,
-    })?;
-    let table = track.tabulate(grid).map_err(|e| ConfigError::Field {
-        field: "--max-hz".into(),
-        message: e.to_string(),
-    })?;
+/// The track table of `config` on `grid`; errors name the config field (or `--max-hz`
+/// past the Timoshenko beam's validity limit).
+pub fn compute_track_table(config: &TrackConfig, grid: &[f64]) -> Result<Arc<TrackTable>> {
+    track_table(config, grid).map_err(|e| {
+        let field = match e {
+            TrackError::Validity(_) => "--max-hz".to_string(),
+            _ => e.field(),
+        };
+        ConfigError::Field {
+            field,
+            message: e.to_string(),
+        }
+        .into()
+    })
+}
+
+/// Computes the track on `grid` and writes the report into `dir`.
+pub fn write_track_report(
+    config: &TrackConfig,
+    grid: &[f64],
+    dir: &Path,
+) -> Result<Arc<TrackTable>> {
+    let table = compute_track_table(config, grid)?;
+    let model = match config.model {
+        TrackModel::Timoshenko => "Timoshenko beam",
+        TrackModel::Deformable => "deformable cross-section",
+    };
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     write_atomic(
         dir,
@@ -115,9 +134,7 @@ pub fn write_track_report(config: &TrackConfig, grid: &[f64], dir: &Path) -> Res
     let mut receptance = String::from(
         "frequency_hz,vertical_re_m_per_n,vertical_im_m_per_n,vertical_db,vertical_phase_deg,lateral_re_m_per_n,lateral_im_m_per_n,lateral_db,lateral_phase_deg,cross_re_m_per_n,cross_im_m_per_n,cross_db,cross_phase_deg\n",
     );
-    let mut decay = String::from(
-        "frequency_hz,vertical_wave1_db_per_m,vertical_wave2_db_per_m,lateral_wave1_db_per_m,lateral_wave2_db_per_m\n",
-    );
+    let mut decay = String::from("frequency_hz,vertical_db_per_m,lateral_db_per_m\n");
     for (i, &f) in table.frequencies_hz.iter().enumerate() {
         let r = &table.receptance[i];
         let _ = write!(receptance, "{f}");
@@ -132,12 +149,8 @@ pub fn write_track_report(config: &TrackConfig, grid: &[f64], dir: &Path) -> Res
             );
         }
         receptance.push('\n');
-        let (v, l) = (&table.vertical_waves[i], &table.lateral_waves[i]);
-        let _ = writeln!(
-            decay,
-            "{f},{},{},{},{}",
-            v[0].decay_db_per_m, v[1].decay_db_per_m, l[0].decay_db_per_m, l[1].decay_db_per_m
-        );
+        let [v, l] = table.decay_db_per_m[i];
+        let _ = writeln!(decay, "{f},{v},{l}");
     }
     write_atomic(dir, "track_receptance.csv", receptance.as_bytes())?;
     write_atomic(dir, "track_decay.csv", decay.as_bytes())?;
@@ -147,7 +160,7 @@ pub fn write_track_report(config: &TrackConfig, grid: &[f64], dir: &Path) -> Res
         points: table.frequencies_hz.iter().copied().zip(values).collect(),
     };
     let receptance_chart = LineChart {
-        title: "Rail receptance at the contact (Timoshenko beam)".into(),
+        title: format!("Rail receptance at the contact ({model})"),
         x_label: "frequency [Hz]".into(),
         y_label: "|H| [dB re 1 m/N]".into(),
         log_x: true,
@@ -180,7 +193,7 @@ pub fn write_track_report(config: &TrackConfig, grid: &[f64], dir: &Path) -> Res
         .filter_map(|l| l.split(',').map(|x| x.parse().ok()).collect())
         .collect();
     let decay_chart = LineChart {
-        title: "Track decay rate (least decaying wave)".into(),
+        title: format!("Track decay rate ({model})"),
         x_label: "frequency [Hz]".into(),
         y_label: "decay rate [dB/m]".into(),
         log_x: true,
@@ -188,19 +201,11 @@ pub fn write_track_report(config: &TrackConfig, grid: &[f64], dir: &Path) -> Res
         series: vec![
             curve(
                 "vertical",
-                table
-                    .vertical_waves
-                    .iter()
-                    .map(|w| w[0].decay_db_per_m)
-                    .collect(),
+                table.decay_db_per_m.iter().map(|d| d[0]).collect(),
             ),
             curve(
                 "lateral",
-                table
-                    .lateral_waves
-                    .iter()
-                    .map(|w| w[0].decay_db_per_m)
-                    .collect(),
+                table.decay_db_per_m.iter().map(|d| d[1]).collect(),
             ),
             Series {
                 name: "ISO 3095 limit, vertical".into(),
@@ -213,7 +218,49 @@ pub fn write_track_report(config: &TrackConfig, grid: &[f64], dir: &Path) -> Res
         ],
     };
     write_atomic(dir, "track_decay.svg", decay_chart.to_svg().as_bytes())?;
+    if config.model == TrackModel::Deformable {
+        write_wave_table(config, grid, dir)?;
+    }
     Ok(table)
+}
+
+/// Waves kept in the per-band wave table, least decaying first.
+const WAVES_PER_BAND: usize = 12;
+
+/// The deformable model's waves at the one-third-octave band centres inside `grid`:
+/// wavenumber, decay rate per wave and the contact-point shape amplitudes.
+fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()> {
+    use quietwheel_core::track::deformable::DeformableTrack;
+    let (min, max) = (grid[0], grid[grid.len() - 1]);
+    let outline = config.rail_profile.outline()?;
+    let model = DeformableTrack::new(config, &outline, &config.deformable)?;
+    let mut csv = String::from(
+        "band_centre_hz,wave,wavenumber_re_rad_per_m,wavenumber_im_rad_per_m,decay_db_per_m,vertical_amplitude_m_per_n,lateral_amplitude_m_per_n\n",
+    );
+    for band in 0..=50 {
+        let centre = 10f64.powf(f64::from(band) / 10.0);
+        if centre < min || centre > max {
+            continue;
+        }
+        let waves = model.solve(centre)?;
+        let mut order: Vec<usize> = (0..waves.wavenumbers.len()).collect();
+        order.sort_by(|&a, &b| waves.decay_db_per_m(a).total_cmp(&waves.decay_db_per_m(b)));
+        for (rank, &n) in order.iter().take(WAVES_PER_BAND).enumerate() {
+            let k = waves.wavenumbers[n];
+            let _ = writeln!(
+                csv,
+                "{centre:.2},{},{},{},{},{},{}",
+                rank + 1,
+                k.re,
+                k.im,
+                waves.decay_db_per_m(n),
+                (waves.amplitudes[0][n] * waves.contact_shapes[0][n]).norm(),
+                (waves.amplitudes[1][n] * waves.contact_shapes[1][n]).norm(),
+            );
+        }
+    }
+    write_atomic(dir, "track_waves.csv", csv.as_bytes())?;
+    Ok(())
 }
 
 #[cfg(test)]

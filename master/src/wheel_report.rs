@@ -17,7 +17,7 @@ use quietwheel_core::acoustics::wheel_noise::{
 };
 use quietwheel_core::axisymmetric::Material;
 use quietwheel_core::geometry::Outline;
-use quietwheel_core::track::{TimoshenkoTrack, TrackConfig};
+use quietwheel_core::track::TrackConfig;
 use quietwheel_core::wheel::fatigue::{FatigueConfig, FatigueResult, fatigue_check};
 use quietwheel_core::wheel::modal::{ModalOptions, ModalSolution, WheelModel};
 use quietwheel_core::wheel::receptance::{WheelReceptance, wheel_receptance};
@@ -765,16 +765,7 @@ pub fn write_noise_report(
     let material = config.material.to_material()?;
     let model = WheelModel::new(section, &material, &config.modal)?;
     let solution = model.solve()?;
-    let track = TimoshenkoTrack::new(&config.track)
-        .map_err(|e| ConfigError::Field {
-            field: e.field,
-            message: e.message,
-        })?
-        .tabulate(grid)
-        .map_err(|e| ConfigError::Field {
-            field: "--max-hz".into(),
-            message: e.to_string(),
-        })?;
+    let track = crate::track_report::compute_track_table(&config.track, grid)?;
     let setup = RollingSetup::new(
         config.rolling.clone(),
         track,

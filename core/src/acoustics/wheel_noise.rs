@@ -16,12 +16,13 @@ use crate::acoustics::roughness::{
     RoughnessSpectrum, contact_filter, line_mean_squares, remington_filter,
 };
 use crate::contact::{ContactRadii, HertzContact};
-use crate::track::timoshenko::TrackTable;
+use crate::track::TrackTable;
 use crate::wheel::modal::Mode;
 use crate::wheel::section::WheelSection;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 /// The contact filter to apply.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -257,7 +258,7 @@ pub fn radial_efficiency(n: u32, f: f64, wheel_radius: f64, outer: f64, inner: f
 #[derive(Clone, Debug)]
 pub struct RollingSetup {
     pub config: RollingConfig,
-    pub track: TrackTable,
+    pub track: Arc<TrackTable>,
     /// Rail head transverse radius [m].
     pub rail_transverse_radius: f64,
     /// Mean-square combined roughness per 1 Hz line [m^2], unfiltered.
@@ -269,7 +270,7 @@ pub struct RollingSetup {
 impl RollingSetup {
     pub fn new(
         config: RollingConfig,
-        track: TrackTable,
+        track: Arc<TrackTable>,
         rail_transverse_radius: f64,
         wheel_roughness: &RoughnessSpectrum,
         rail_roughness: &RoughnessSpectrum,
@@ -525,7 +526,7 @@ mod tests {
             contact_filter: filter,
             ..RollingConfig::default()
         };
-        let setup = RollingSetup::new(config, table, 0.3, &wheel, &rail, 2.1e11, 0.3);
+        let setup = RollingSetup::new(config, Arc::new(table), 0.3, &wheel, &rail, 2.1e11, 0.3);
         (wheel_noise(&setup, &section, &modes), modes)
     }
 

@@ -11,6 +11,7 @@
 //! the Ritz pairs of the tridiagonal matrix converge when the residual estimate
 //! `|beta_j s_j|` falls below `tolerance * theta`.
 
+use super::sparse::{Cholesky, SymmetricPattern};
 use nalgebra::{DMatrix, SymmetricEigen};
 use thiserror::Error;
 
@@ -22,6 +23,25 @@ pub trait ShiftedPencil {
     fn solve(&self, x: &mut [f64]);
     /// `y = M x`.
     fn mass(&self, x: &[f64], y: &mut [f64]);
+}
+
+/// The pencil of two sparse matrices on one pattern, with `K - sigma M` factorized.
+pub struct SparsePencil<'a> {
+    pub factor: &'a Cholesky,
+    pub pattern: &'a SymmetricPattern,
+    pub mass: &'a [f64],
+}
+
+impl ShiftedPencil for SparsePencil<'_> {
+    fn dim(&self) -> usize {
+        self.pattern.dim()
+    }
+    fn solve(&self, x: &mut [f64]) {
+        self.factor.solve_in_place(x);
+    }
+    fn mass(&self, x: &[f64], y: &mut [f64]) {
+        self.pattern.multiply(self.mass, x, y);
+    }
 }
 
 /// Options of the iteration.

@@ -7,6 +7,9 @@
 //! reads "2" in the extracted text; it is used as 2.0 (a highly damped ballast, in line with
 //! the values TWINS users quote for ballast).
 
+use super::deformable::DeformableOptions;
+use super::rail_profile::RailProfile;
+use super::table::TrackModel;
 use serde::{Deserialize, Serialize};
 
 /// Bending properties of the rail in one direction.
@@ -84,6 +87,15 @@ pub struct TrackConfig {
     /// Level L_X = 20 log10 |X| of the cross receptance factor of Eq. 2.36-2.37 [dB].
     pub cross_receptance_level_db: f64,
     pub sleeper: SleeperGeometry,
+    /// Rail model: `timoshenko` (default) or `deformable`.
+    #[serde(default)]
+    pub model: TrackModel,
+    /// Rail cross-section of the deformable model and of the rail radiation.
+    #[serde(default = "RailProfile::uic54")]
+    pub rail_profile: RailProfile,
+    /// Options of the deformable model.
+    #[serde(default)]
+    pub deformable: DeformableOptions,
 }
 
 impl Default for TrackConfig {
@@ -127,6 +139,9 @@ impl Default for TrackConfig {
                 height: 0.22,
                 width: 0.25,
             },
+            model: TrackModel::Timoshenko,
+            rail_profile: RailProfile::uic54(),
+            deformable: DeformableOptions::default(),
         }
     }
 }
@@ -268,6 +283,11 @@ impl TrackConfig {
         check("track.sleeper.length", s.length, 0.0, 10.0, true)?;
         check("track.sleeper.height", s.height, 0.0, 10.0, true)?;
         check("track.sleeper.width", s.width, 0.0, 10.0, true)?;
+        if let Err(super::deformable::DeformableError::Option { field, message }) =
+            self.deformable.validate()
+        {
+            return Err(TrackConfigError { field, message });
+        }
         Ok(())
     }
 

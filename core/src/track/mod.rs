@@ -6,8 +6,12 @@
 //!   continuous foundation, vertical and lateral, with the cross receptance of Eq. 2.36.
 
 pub mod config;
+pub mod deformable;
 pub mod rail_profile;
+pub mod slice;
+pub mod table;
 pub mod timoshenko;
 
 pub use config::TrackConfig;
+pub use table::{RailReceptance, TrackModel, TrackTable, track_table};
 pub use timoshenko::{TimoshenkoBeam, TimoshenkoTrack};

@@ -9,6 +9,7 @@
 //! beam theory breaks down; [`TimoshenkoTrack::check_frequency`] reports it.
 
 use super::config::{BendingConfig, SupportConfig, TrackConfig, TrackConfigError};
+use super::table::{RailReceptance, TrackTable};
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
@@ -143,23 +144,6 @@ impl TimoshenkoBeam {
     }
 }
 
-/// Rail receptances at the contact point [m/N]: vertical (x), lateral (y) and cross.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RailReceptance {
-    pub vertical: Complex64,
-    pub lateral: Complex64,
-    pub cross: Complex64,
-}
-
-/// Track results on a frequency grid.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TrackTable {
-    pub frequencies_hz: Vec<f64>,
-    pub receptance: Vec<RailReceptance>,
-    pub vertical_waves: Vec<[Wave; 2]>,
-    pub lateral_waves: Vec<[Wave; 2]>,
-}
-
 /// The Timoshenko track: vertical and lateral beams and the cross-receptance factor.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TimoshenkoTrack {
@@ -195,22 +179,24 @@ impl TimoshenkoTrack {
         }
     }
 
-    /// Receptances and waves on a frequency grid, computed once per track and shared by
-    /// every candidate. Fails if the grid reaches past the validity limit.
+    /// Receptances and decay rates (the least decaying wave of each direction) on a
+    /// frequency grid. Fails if the grid reaches past the validity limit.
     pub fn tabulate(&self, frequencies_hz: &[f64]) -> Result<TrackTable, BeyondValidityLimit> {
         let max = frequencies_hz.iter().copied().fold(0.0, f64::max);
         self.check_frequency(max)?;
         let mut table = TrackTable {
             frequencies_hz: frequencies_hz.to_vec(),
             receptance: Vec::with_capacity(frequencies_hz.len()),
-            vertical_waves: Vec::with_capacity(frequencies_hz.len()),
-            lateral_waves: Vec::with_capacity(frequencies_hz.len()),
+            decay_db_per_m: Vec::with_capacity(frequencies_hz.len()),
         };
         for &f in frequencies_hz {
             let omega = 2.0 * PI * f;
             table.receptance.push(self.receptance(f));
-            table.vertical_waves.push(self.vertical.waves(omega));
-            table.lateral_waves.push(self.lateral.waves(omega));
+            let least = |waves: [Wave; 2]| waves[0].decay_db_per_m.min(waves[1].decay_db_per_m);
+            table.decay_db_per_m.push([
+                least(self.vertical.waves(omega)),
+                least(self.lateral.waves(omega)),
+            ]);
         }
         Ok(table)
     }

@@ -14,7 +14,7 @@
 
 use crate::axisymmetric::{Material, element_parts};
 use crate::mesh::{Mesh, MeshError, MeshOptions, mesh_outline};
-use crate::numerics::lanczos::{Lanczos, LanczosError, LanczosOptions, ShiftedPencil};
+use crate::numerics::lanczos::{Lanczos, LanczosError, LanczosOptions, SparsePencil};
 use crate::numerics::sparse::{Cholesky, CholeskyAnalysis, SparseError, SymmetricPattern};
 use crate::wheel::section::WheelSection;
 use serde::{Deserialize, Serialize};
@@ -427,24 +427,6 @@ struct HarmonicSolver {
     lanczos: Lanczos,
 }
 
-struct Pencil<'a> {
-    factor: &'a Cholesky,
-    pattern: &'a SymmetricPattern,
-    mass: &'a [f64],
-}
-
-impl ShiftedPencil for Pencil<'_> {
-    fn dim(&self) -> usize {
-        self.pattern.dim()
-    }
-    fn solve(&self, x: &mut [f64]) {
-        self.factor.solve_in_place(x);
-    }
-    fn mass(&self, x: &[f64], y: &mut [f64]) {
-        self.pattern.multiply(self.mass, x, y);
-    }
-}
-
 /// Shift [rad^2/s^2] of a model that may have rigid-body modes (unclamped, or other
 /// supports): below every eigenvalue, so K - shift M is positive definite; the lowest wheel
 /// modes stay well separated. A clamped bore makes K itself positive definite: shift 0, and
@@ -619,7 +601,7 @@ impl WheelModel {
     ) -> Result<(HarmonicModes, Duration, usize), ModalError> {
         let start = Instant::now();
         let before = solver.lanczos.steps();
-        let pencil = Pencil {
+        let pencil = SparsePencil {
             factor: &solver.factor,
             pattern: &self.pattern,
             mass: &solver.mass,

@@ -17,7 +17,8 @@ use crate::acoustics::roughness::RoughnessSpectrum;
 use crate::acoustics::wheel_noise::{RollingConfig, RollingSetup, WheelNoise, wheel_noise};
 use crate::axisymmetric::Material;
 use crate::evaluation::{Evaluator, Outcome};
-use crate::track::{TimoshenkoTrack, TrackConfig};
+use crate::track::table::TrackError;
+use crate::track::{TimoshenkoTrack, TrackConfig, TrackModel, track_table};
 use crate::wheel::fatigue::{FatigueConfig, fatigue_check};
 use crate::wheel::modal::{
     Factorizations, ModalError, ModalOptions, ModalSolution, Mode, WheelModel,
@@ -131,15 +132,21 @@ impl WheelProblemConfig {
                 ),
             ));
         }
-        TimoshenkoTrack::new(&self.track)
-            .map_err(|e| (format!("problem.wheel_section.{}", e.field), e.message))?
-            .check_frequency(last)
-            .map_err(|e| {
-                (
-                    "problem.wheel_section.frequency_grid".to_string(),
-                    e.to_string(),
-                )
-            })?;
+        self.track
+            .validate()
+            .map_err(|e| (format!("problem.wheel_section.{}", e.field), e.message))?;
+        // The beam's validity limit matters for the Timoshenko track only.
+        if self.track.model == TrackModel::Timoshenko {
+            TimoshenkoTrack::new(&self.track)
+                .map_err(|e| (format!("problem.wheel_section.{}", e.field), e.message))?
+                .check_frequency(last)
+                .map_err(|e| {
+                    (
+                        "problem.wheel_section.frequency_grid".to_string(),
+                        e.to_string(),
+                    )
+                })?;
+        }
         Ok(())
     }
 }
@@ -157,15 +164,13 @@ impl WheelSectionEvaluator {
     pub fn new(config: WheelProblemConfig) -> Result<Self, (String, String)> {
         config.validate()?;
         let material = config.material.unwrap_or_else(Material::steel);
-        let track = TimoshenkoTrack::new(&config.track)
-            .map_err(|e| (e.field, e.message))?
-            .tabulate(&config.grid())
-            .map_err(|e| {
-                (
-                    "problem.wheel_section.frequency_grid".to_string(),
-                    e.to_string(),
-                )
-            })?;
+        let track = track_table(&config.track, &config.grid()).map_err(|e| {
+            let field = match e {
+                TrackError::Validity(_) => "problem.wheel_section.frequency_grid".to_string(),
+                _ => format!("problem.wheel_section.{}", e.field()),
+            };
+            (field, e.to_string())
+        })?;
         let wheel = config
             .wheel_roughness
             .clone()

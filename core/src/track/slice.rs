@@ -1,0 +1,474 @@
+//! Finite-element matrices of a rail slice (thesis 2.4.3, Eq. 2.38-2.40): the rail
+//! cross-section is meshed with 6-node triangles and extruded over a slice of length L with
+//! linear interpolation along the rail, u(x, y, z) = sum_i N_i(x, y) (l_L(z) u_iL +
+//! l_R(z) u_iR), l_L = 1 - z / L, l_R = z / L. Three displacements per node: lateral u_x,
+//! vertical u_y, longitudinal u_z; the outline convention is x lateral, y vertical with the
+//! foot at y = 0.
+//!
+//! With the strain written as eps = B0 u + B1 du/dz (B0 from the in-plane derivatives, B1
+//! the coefficient of the z-derivative), the cross-section integrals
+//!
+//! ```text
+//! K0 = int B0^T C B0 dA,   K1 = int B0^T C B1 dA,   K2 = int B1^T C B1 dA,   M0 = int rho N^T N dA
+//! ```
+//!
+//! give the slice's left/right blocks exactly (the z-integrals of l_a l_b, l_a l_b', l_a' l_b'):
+//!
+//! ```text
+//! D_LL = L/3 K0 - (K1 + K1^T)/2 + K2/L - w^2 L/3 M0       D_RR = same with +(K1 + K1^T)/2
+//! D_LR = L/6 K0 + (K1 - K1^T)/2 - K2/L - w^2 L/6 M0       D_RL = D_LR^T
+//! ```
+//!
+//! K1 couples only in-plane ("symmetric", S: u_x, u_y) with longitudinal ("antisymmetric",
+//! A: u_z) dofs, which is what makes Eq. 2.46-2.47 hold. The pad is a continuous layer under
+//! the foot (y = 0): per unit length of rail a spring of stiffness k'_p spread uniformly over
+//! the foot width, connecting the foot's bottom surface to the sleeper (consistent edge
+//! integrals of the quadratic boundary edges).
+
+use crate::geometry::Outline;
+use crate::mesh::{Mesh, MeshError, MeshOptions, TRIANGLE_GAUSS_6, mesh_outline};
+use crate::numerics::sparse::{SparseError, SymmetricPattern};
+
+/// Dofs per node: lateral, vertical, longitudinal.
+pub const NODE_DOFS: usize = 3;
+/// Local dofs of a 6-node element.
+const ELEMENT_DOFS: usize = 18;
+/// Foot-bottom tolerance relative to the rail height.
+const FOOT_TOLERANCE: f64 = 1e-6;
+
+/// Direction of a foundation layer or a force: vertical (u_y) or lateral (u_x).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Direction {
+    Vertical,
+    Lateral,
+}
+
+impl Direction {
+    pub const BOTH: [Direction; 2] = [Direction::Vertical, Direction::Lateral];
+
+    /// The dof index within a node.
+    pub fn node_dof(self) -> usize {
+        match self {
+            Direction::Vertical => 1,
+            Direction::Lateral => 0,
+        }
+    }
+}
+
+/// Elastic constants of the rail steel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RailMaterial {
+    pub youngs_modulus: f64,
+    pub poisson_ratio: f64,
+    pub density: f64,
+}
+
+/// Why a rail slice could not be built.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum SliceError {
+    #[error("rail mesh: {0}")]
+    Mesh(#[from] MeshError),
+    #[error("rail matrices: {0}")]
+    Sparse(#[from] SparseError),
+    #[error("the rail outline has no flat foot at y = 0 for the pad (found {0} foot edges)")]
+    NoFoot(usize),
+    #[error("no boundary point of the rail at x = {x} to apply the wheel contact")]
+    NoContact { x: f64 },
+}
+
+/// Cross-section matrices of the rail on one sparse pattern (all 3 dofs of every node).
+pub struct RailSlice {
+    pub mesh: Mesh,
+    pub pattern: SymmetricPattern,
+    /// K0, K2, M0 and the symmetric part K1 + K1^T (S-A blocks only).
+    pub k0: Vec<f64>,
+    pub k2: Vec<f64>,
+    pub m0: Vec<f64>,
+    pub k1_sym: Vec<f64>,
+    /// The skew part K1 - K1^T stored symmetrically: its S-A block as is and the A-S block
+    /// as the transpose of the S-A block (the true A-S block is minus that).
+    pub k1_skew: Vec<f64>,
+    /// Pad coupling per unit pad stiffness (k'_p = 1 N/m^2) and unit length, for the vertical
+    /// and the lateral pad: foot-foot matrix (1/w) int N N^T ds on the pattern, and the
+    /// distribution (1/w) int N ds (sums to 1) as a vector over all dofs.
+    pub pad_matrix: [Vec<f64>; 2],
+    pub pad_distribution: [Vec<f64>; 2],
+    /// Foot width w [m] under the pad.
+    pub foot_width: f64,
+    /// Nodal weights (global node, shape-function value) of the contact point.
+    pub contact: Vec<(usize, f64)>,
+    /// Boundary edges `[corner, mid-side, corner]`, counter-clockwise around the section.
+    pub boundary: Vec<[usize; 3]>,
+}
+
+impl RailSlice {
+    /// Meshes `outline` with elements of at most `max_element_size` and integrates the
+    /// cross-section matrices; the contact is the topmost boundary point at `contact_x`.
+    pub fn new(
+        outline: &Outline,
+        max_element_size: f64,
+        material: &RailMaterial,
+        contact_x: f64,
+    ) -> Result<Self, SliceError> {
+        let mesh = mesh_outline(
+            outline,
+            &MeshOptions {
+                max_element_size,
+                ..MeshOptions::default()
+            },
+        )?;
+        mesh.check(0.2)?;
+        let nodes = mesh.nodes.len();
+        let free: Vec<Option<usize>> = (0..nodes * NODE_DOFS).map(Some).collect();
+        let element_dofs = |e: usize| -> Vec<usize> {
+            mesh.elements[e]
+                .iter()
+                .flat_map(|&n| (0..NODE_DOFS).map(move |d| NODE_DOFS * n + d))
+                .collect()
+        };
+        let pattern =
+            SymmetricPattern::new(mesh.elements.len(), ELEMENT_DOFS, element_dofs, &free)?;
+        let mut k0 = pattern.zeros();
+        let mut k2 = pattern.zeros();
+        let mut m0 = pattern.zeros();
+        let mut k1_sym = pattern.zeros();
+        let mut k1_skew = pattern.zeros();
+        for e in 0..mesh.elements.len() {
+            let parts = element_parts(&mesh, e, material);
+            pattern.add_element(&mut k0, e, &parts.k0);
+            pattern.add_element(&mut k2, e, &parts.k2);
+            pattern.add_element(&mut m0, e, &parts.m0);
+            let mut sym = [0.0; ELEMENT_DOFS * ELEMENT_DOFS];
+            let mut skew = [0.0; ELEMENT_DOFS * ELEMENT_DOFS];
+            for i in 0..ELEMENT_DOFS {
+                for j in 0..ELEMENT_DOFS {
+                    let (a, b) = (
+                        parts.k1[i * ELEMENT_DOFS + j],
+                        parts.k1[j * ELEMENT_DOFS + i],
+                    );
+                    sym[i * ELEMENT_DOFS + j] = a + b;
+                    // S-A entry (i in-plane, j longitudinal): a - b; mirrored for A-S.
+                    skew[i * ELEMENT_DOFS + j] = match (is_longitudinal(i), is_longitudinal(j)) {
+                        (false, true) => a - b,
+                        (true, false) => b - a,
+                        _ => 0.0,
+                    };
+                }
+            }
+            pattern.add_element(&mut k1_sym, e, &sym);
+            pattern.add_element(&mut k1_skew, e, &skew);
+        }
+        let boundary = mesh.boundary_edges();
+        let (pad_matrix, pad_distribution, foot_width) = pad_layer(&mesh, &pattern, &boundary)?;
+        let contact = contact_weights(&mesh, &boundary, contact_x)?;
+        Ok(Self {
+            mesh,
+            pattern,
+            k0,
+            k2,
+            m0,
+            k1_sym,
+            k1_skew,
+            pad_matrix,
+            pad_distribution,
+            foot_width,
+            contact,
+            boundary,
+        })
+    }
+
+    /// Number of dofs of one face of the slice.
+    pub fn face_dofs(&self) -> usize {
+        self.mesh.nodes.len() * NODE_DOFS
+    }
+
+    /// The contact-point load vector for a unit force in `direction`.
+    pub fn contact_load(&self, direction: Direction) -> Vec<f64> {
+        let mut f = vec![0.0; self.face_dofs()];
+        for &(node, weight) in &self.contact {
+            f[NODE_DOFS * node + direction.node_dof()] += weight;
+        }
+        f
+    }
+}
+
+/// Whether local or global dof `d` is a longitudinal (antisymmetric) one.
+pub fn is_longitudinal(d: usize) -> bool {
+    d % NODE_DOFS == 2
+}
+
+/// The cross-section integrals of one element, row-major 18 x 18.
+struct ElementParts {
+    k0: [f64; ELEMENT_DOFS * ELEMENT_DOFS],
+    k1: [f64; ELEMENT_DOFS * ELEMENT_DOFS],
+    k2: [f64; ELEMENT_DOFS * ELEMENT_DOFS],
+    m0: [f64; ELEMENT_DOFS * ELEMENT_DOFS],
+}
+
+/// Isotropic elasticity for the strain order [e_xx, e_yy, e_zz, g_xy, g_yz, g_zx].
+fn elasticity(material: &RailMaterial) -> [[f64; 6]; 6] {
+    let (e, nu) = (material.youngs_modulus, material.poisson_ratio);
+    let lambda = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+    let mu = e / (2.0 * (1.0 + nu));
+    let mut c = [[0.0; 6]; 6];
+    for i in 0..3 {
+        c[i][..3].fill(lambda);
+        c[i][i] = lambda + 2.0 * mu;
+        c[i + 3][i + 3] = mu;
+    }
+    c
+}
+
+fn element_parts(mesh: &Mesh, e: usize, material: &RailMaterial) -> ElementParts {
+    let c = elasticity(material);
+    let mut parts = ElementParts {
+        k0: [0.0; ELEMENT_DOFS * ELEMENT_DOFS],
+        k1: [0.0; ELEMENT_DOFS * ELEMENT_DOFS],
+        k2: [0.0; ELEMENT_DOFS * ELEMENT_DOFS],
+        m0: [0.0; ELEMENT_DOFS * ELEMENT_DOFS],
+    };
+    for &(xi, eta, weight) in &TRIANGLE_GAUSS_6 {
+        let p = mesh.map_point(e, xi, eta);
+        let w = weight * p.jacobian;
+        // B0: in-plane derivatives; B1: coefficient of d/dz.
+        let mut b0 = [[0.0; ELEMENT_DOFS]; 6];
+        let mut b1 = [[0.0; ELEMENT_DOFS]; 6];
+        for k in 0..6 {
+            let (n, dx, dy) = (p.shape[k], p.d_first[k], p.d_second[k]);
+            let (ux, uy, uz) = (3 * k, 3 * k + 1, 3 * k + 2);
+            b0[0][ux] = dx;
+            b0[1][uy] = dy;
+            b0[3][ux] = dy;
+            b0[3][uy] = dx;
+            b0[4][uz] = dy;
+            b0[5][uz] = dx;
+            b1[2][uz] = n;
+            b1[4][uy] = n;
+            b1[5][ux] = n;
+        }
+        let cb0 = multiply(&c, &b0);
+        let cb1 = multiply(&c, &b1);
+        for i in 0..ELEMENT_DOFS {
+            for j in 0..ELEMENT_DOFS {
+                let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+                for r in 0..6 {
+                    s0 += b0[r][i] * cb0[r][j];
+                    s1 += b0[r][i] * cb1[r][j];
+                    s2 += b1[r][i] * cb1[r][j];
+                }
+                parts.k0[i * ELEMENT_DOFS + j] += w * s0;
+                parts.k1[i * ELEMENT_DOFS + j] += w * s1;
+                parts.k2[i * ELEMENT_DOFS + j] += w * s2;
+            }
+        }
+        for a in 0..6 {
+            for b in 0..6 {
+                let m = w * material.density * p.shape[a] * p.shape[b];
+                for d in 0..NODE_DOFS {
+                    parts.m0[(3 * a + d) * ELEMENT_DOFS + 3 * b + d] += m;
+                }
+            }
+        }
+    }
+    parts
+}
+
+fn multiply(c: &[[f64; 6]; 6], b: &[[f64; ELEMENT_DOFS]; 6]) -> [[f64; ELEMENT_DOFS]; 6] {
+    let mut out = [[0.0; ELEMENT_DOFS]; 6];
+    for r in 0..6 {
+        for k in 0..6 {
+            if c[r][k] != 0.0 {
+                for j in 0..ELEMENT_DOFS {
+                    out[r][j] += c[r][k] * b[k][j];
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Consistent mass-type integrals of a straight 3-node edge of length `length`:
+/// int N_i N_j ds and int N_i ds, node order (corner, corner, mid).
+fn edge_integrals(length: f64) -> ([[f64; 3]; 3], [f64; 3]) {
+    let s = length / 30.0;
+    (
+        [
+            [4.0 * s, -s, 2.0 * s],
+            [-s, 4.0 * s, 2.0 * s],
+            [2.0 * s, 2.0 * s, 16.0 * s],
+        ],
+        [length / 6.0, length / 6.0, 4.0 * length / 6.0],
+    )
+}
+
+type PadLayer = ([Vec<f64>; 2], [Vec<f64>; 2], f64);
+
+/// Pad matrices on the foot's bottom edges (both corners at y = 0).
+fn pad_layer(
+    mesh: &Mesh,
+    pattern: &SymmetricPattern,
+    boundary: &[[usize; 3]],
+) -> Result<PadLayer, SliceError> {
+    let height = mesh.nodes.iter().map(|n| n[1]).fold(0.0, f64::max);
+    let on_foot = |n: usize| mesh.nodes[n][1].abs() <= FOOT_TOLERANCE * height;
+    let foot: Vec<&[usize; 3]> = boundary
+        .iter()
+        .filter(|edge| on_foot(edge[0]) && on_foot(edge[2]))
+        .collect();
+    let foot_width: f64 = foot
+        .iter()
+        .map(|edge| (mesh.nodes[edge[0]][0] - mesh.nodes[edge[2]][0]).abs())
+        .sum();
+    if foot.is_empty() || foot_width <= 0.0 {
+        return Err(SliceError::NoFoot(foot.len()));
+    }
+    let dofs = mesh.nodes.len() * NODE_DOFS;
+    let mut matrices = [pattern.zeros(), pattern.zeros()];
+    let mut distributions = [vec![0.0; dofs], vec![0.0; dofs]];
+    for &&[a, m, b] in &foot {
+        let edge = [a, b, m];
+        let length = (mesh.nodes[a][0] - mesh.nodes[b][0]).abs();
+        let (nn, n) = edge_integrals(length);
+        // The edge's nodes belong to one element: find it to scatter through the pattern.
+        let element = mesh
+            .elements
+            .iter()
+            .position(|el| edge.iter().all(|v| el.contains(v)))
+            .expect("a boundary edge belongs to an element");
+        let local: Vec<usize> = edge
+            .iter()
+            .map(|v| mesh.elements[element].iter().position(|n| n == v).unwrap())
+            .collect();
+        for (slot, direction) in Direction::BOTH.iter().enumerate() {
+            let d = direction.node_dof();
+            let mut block = [0.0; ELEMENT_DOFS * ELEMENT_DOFS];
+            for a in 0..3 {
+                for b in 0..3 {
+                    block[(3 * local[a] + d) * ELEMENT_DOFS + 3 * local[b] + d] =
+                        nn[a][b] / foot_width;
+                }
+                distributions[slot][NODE_DOFS * edge[a] + d] += n[a] / foot_width;
+            }
+            pattern.add_element(&mut matrices[slot], element, &block);
+        }
+    }
+    Ok((matrices, distributions, foot_width))
+}
+
+/// Shape-function weights of the topmost boundary point at lateral position `x`.
+fn contact_weights(
+    mesh: &Mesh,
+    boundary: &[[usize; 3]],
+    x: f64,
+) -> Result<Vec<(usize, f64)>, SliceError> {
+    let mut best: Option<(f64, Vec<(usize, f64)>)> = None;
+    for &[first, mid, last] in boundary {
+        let edge = [first, last, mid];
+        let (a, b) = (mesh.nodes[first], mesh.nodes[last]);
+        let (lo, hi) = (a[0].min(b[0]), a[0].max(b[0]));
+        if x < lo || x > hi || hi - lo <= 0.0 {
+            continue;
+        }
+        // Parameter along the edge from corner a (-1) to corner b (+1).
+        let xi = 2.0 * (x - a[0]) / (b[0] - a[0]) - 1.0;
+        let weights = [0.5 * xi * (xi - 1.0), 0.5 * xi * (xi + 1.0), 1.0 - xi * xi];
+        let y: f64 = (0..3).map(|i| weights[i] * mesh.nodes[edge[i]][1]).sum();
+        if best.as_ref().is_none_or(|(top, _)| y > *top) {
+            best = Some((
+                y,
+                (0..3)
+                    .map(|i| (edge[i], weights[i]))
+                    .filter(|&(_, w)| w != 0.0)
+                    .collect(),
+            ));
+        }
+    }
+    best.map(|(_, w)| w).ok_or(SliceError::NoContact { x })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::track::rail_profile::RailProfile;
+
+    fn steel() -> RailMaterial {
+        RailMaterial {
+            youngs_modulus: 2.1e11,
+            poisson_ratio: 0.3,
+            density: 7850.0,
+        }
+    }
+
+    fn slice() -> RailSlice {
+        RailSlice::new(
+            &RailProfile::uic54().outline().unwrap(),
+            0.01,
+            &steel(),
+            0.0,
+        )
+        .unwrap()
+    }
+
+    fn quadratic_form(pattern: &SymmetricPattern, values: &[f64], x: &[f64]) -> f64 {
+        let mut y = vec![0.0; x.len()];
+        pattern.multiply(values, x, &mut y);
+        x.iter().zip(&y).map(|(a, b)| a * b).sum()
+    }
+
+    #[test]
+    fn mass_is_the_section_mass_in_every_direction() {
+        let s = slice();
+        let area = RailProfile::uic54().outline().unwrap().properties().area;
+        for d in 0..3 {
+            let unit: Vec<f64> = (0..s.face_dofs())
+                .map(|i| if i % 3 == d { 1.0 } else { 0.0 })
+                .collect();
+            let m = quadratic_form(&s.pattern, &s.m0, &unit);
+            assert!((m / (7850.0 * area) - 1.0).abs() < 1e-4, "{d}: {m}");
+        }
+    }
+
+    #[test]
+    fn cross_section_stiffness_matches_beam_theory() {
+        // u_z = y - y_c (a uniform curvature with the cross-section held in its plane):
+        // K2 gives (lambda + 2 mu) I_x, i.e. E I_x (1 - nu) / ((1 + nu) (1 - 2 nu)).
+        let s = slice();
+        let constrained = 0.7 / (1.3 * 0.4);
+        let props = RailProfile::uic54().outline().unwrap().properties();
+        let unit: Vec<f64> = (0..s.face_dofs())
+            .map(|i| {
+                if i % 3 == 2 {
+                    s.mesh.nodes[i / 3][1] - props.centroid_y
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let ei = quadratic_form(&s.pattern, &s.k2, &unit);
+        assert!(
+            (ei / (constrained * 2.1e11 * props.second_moment_x) - 1.0).abs() < 1e-3,
+            "{ei}"
+        );
+        // Rigid in-plane translations and the longitudinal translation store no energy in K0.
+        for d in 0..3 {
+            let unit: Vec<f64> = (0..s.face_dofs())
+                .map(|i| if i % 3 == d { 1.0 } else { 0.0 })
+                .collect();
+            assert!(quadratic_form(&s.pattern, &s.k0, &unit).abs() < 1e-9 * 2.1e11);
+        }
+    }
+
+    #[test]
+    fn pad_and_contact_weights_sum_to_one() {
+        let s = slice();
+        assert!((s.foot_width - 0.136).abs() < 2e-3, "{}", s.foot_width);
+        for d in 0..2 {
+            let total: f64 = s.pad_distribution[d].iter().sum();
+            assert!((total - 1.0).abs() < 1e-12);
+        }
+        let total: f64 = s.contact.iter().map(|c| c.1).sum();
+        assert!((total - 1.0).abs() < 1e-12);
+        let top = s.mesh.nodes[s.contact[0].0][1];
+        assert!((top - 0.159).abs() < 1e-9);
+    }
+}

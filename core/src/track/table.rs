@@ -1,0 +1,126 @@
+//! Per-track results on the analysis frequency grid (thesis 2.4): the rail receptances at
+//! the contact and the track decay rates, from the Timoshenko beam (2.4.1-2.4.2) or the
+//! deformable cross-section model (2.4.3). They do not depend on the wheel, so they are
+//! computed once per track configuration and grid and kept in a small in-memory cache that
+//! every evaluator of the process shares.
+
+use super::config::{TrackConfig, TrackConfigError};
+use super::deformable::{DeformableError, DeformableTrack};
+use super::slice::Direction;
+use super::timoshenko::{BeyondValidityLimit, TimoshenkoTrack};
+use num_complex::Complex64;
+use std::sync::{Arc, Mutex};
+
+/// Rail receptances at the contact point [m/N]: vertical, lateral and cross.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RailReceptance {
+    pub vertical: Complex64,
+    pub lateral: Complex64,
+    pub cross: Complex64,
+}
+
+/// Track results on a frequency grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackTable {
+    pub frequencies_hz: Vec<f64>,
+    pub receptance: Vec<RailReceptance>,
+    /// Decay rate [dB/m], vertical and lateral: of the least decaying beam wave
+    /// (Timoshenko), or of the rail head response (deformable model).
+    pub decay_db_per_m: Vec<[f64; 2]>,
+}
+
+/// Which rail model a track uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrackModel {
+    /// Timoshenko beams, vertical and lateral (2.4.1-2.4.2).
+    #[default]
+    Timoshenko,
+    /// The deformable cross-section of `track.rail_profile` (2.4.3).
+    Deformable,
+}
+
+/// Why a track table could not be computed.
+#[derive(Debug, thiserror::Error)]
+pub enum TrackError {
+    #[error("{0}")]
+    Config(#[from] TrackConfigError),
+    #[error("{0}")]
+    Validity(#[from] BeyondValidityLimit),
+    #[error("{0}")]
+    Deformable(#[from] DeformableError),
+    #[error("the track outline: {0}")]
+    Outline(#[from] crate::geometry::OutlineError),
+}
+
+impl TrackError {
+    /// The config field to blame, for error messages.
+    pub fn field(&self) -> String {
+        match self {
+            TrackError::Config(e) => e.field.clone(),
+            TrackError::Validity(_) => "frequency_grid".into(),
+            TrackError::Deformable(DeformableError::Option { field, .. }) => field.clone(),
+            TrackError::Deformable(_) | TrackError::Outline(_) => "track.rail_profile".into(),
+        }
+    }
+}
+
+/// Tables kept at most (each about 0.4 MB on the 4951-line grid).
+const CACHED_TABLES: usize = 8;
+
+type CacheEntry = (String, Arc<TrackTable>);
+static CACHE: Mutex<Vec<CacheEntry>> = Mutex::new(Vec::new());
+
+/// The track table of `config` on `frequencies_hz`, from the cache when the same
+/// configuration and grid were computed before in this process.
+pub fn track_table(
+    config: &TrackConfig,
+    frequencies_hz: &[f64],
+) -> Result<Arc<TrackTable>, TrackError> {
+    // The key is the exact configuration and grid (f64 Debug output round-trips).
+    let key = format!("{config:?}|{frequencies_hz:?}");
+    if let Some((_, table)) = CACHE
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .iter()
+        .find(|(k, _)| *k == key)
+    {
+        return Ok(Arc::clone(table));
+    }
+    let table = Arc::new(compute_table(config, frequencies_hz)?);
+    let mut cache = CACHE.lock().unwrap_or_else(|p| p.into_inner());
+    if cache.len() >= CACHED_TABLES {
+        cache.remove(0);
+    }
+    cache.push((key, Arc::clone(&table)));
+    Ok(table)
+}
+
+/// Computes the table without the cache.
+pub fn compute_table(
+    config: &TrackConfig,
+    frequencies_hz: &[f64],
+) -> Result<TrackTable, TrackError> {
+    config.validate()?;
+    match config.model {
+        TrackModel::Timoshenko => Ok(TimoshenkoTrack::new(config)?.tabulate(frequencies_hz)?),
+        TrackModel::Deformable => {
+            let outline = config.rail_profile.outline()?;
+            let track = DeformableTrack::new(config, &outline, &config.deformable)?;
+            let mut table = TrackTable {
+                frequencies_hz: frequencies_hz.to_vec(),
+                receptance: Vec::with_capacity(frequencies_hz.len()),
+                decay_db_per_m: Vec::with_capacity(frequencies_hz.len()),
+            };
+            for &f in frequencies_hz {
+                let waves = track.solve(f)?;
+                table.receptance.push(waves.receptance);
+                table.decay_db_per_m.push([
+                    waves.track_decay_db_per_m(Direction::Vertical),
+                    waves.track_decay_db_per_m(Direction::Lateral),
+                ]);
+            }
+            Ok(table)
+        }
+    }
+}
