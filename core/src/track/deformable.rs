@@ -488,17 +488,6 @@ impl DeformableTrack {
             receptance,
         })
     }
-
-    /// Physical displacement of the face dofs for reduced coordinates `reduced`.
-    pub fn expand(&self, reduced: &[Complex64]) -> Vec<Complex64> {
-        (0..self.basis.nrows())
-            .map(|i| {
-                (0..self.basis.ncols())
-                    .map(|j| self.basis[(i, j)] * reduced[j])
-                    .sum()
-            })
-            .collect()
-    }
 }
 
 /// Free waves at the basis wavenumbers and static responses, split into S and A parts and
@@ -808,6 +797,24 @@ mod tests {
                 "{name}: {closest} vs {expected} ({error:+.4})"
             );
         }
+    }
+
+    #[test]
+    fn averaged_squared_response_of_eq_2_72_matches_the_exact_integral() {
+        // Eq. 2.72-2.74 drop the cross terms between waves; where one wave carries the
+        // response (2 kHz, vertical) the sum equals (2 / L) int_0^inf |u|^2 dz.
+        let deformable = model(&DeformableOptions::default());
+        let w = deformable.solve(2000.0).unwrap();
+        let length = 10.0;
+        let d = Direction::Vertical;
+        let approximate: f64 = (0..w.wavenumbers.len())
+            .map(|n| w.contact_shapes[0][n].norm_sqr() * w.mean_square_amplitude(n, d, length))
+            .sum();
+        // The exact integral from the decay-rate formula: int |u|^2 = 8.686/2 |u(0)|^2 / DR.
+        let at_zero = w.receptance.vertical.norm_sqr();
+        let exact = 2.0 / length * 0.5 * DB_PER_NEPER * at_zero / w.track_decay_db_per_m(d);
+        let diff = 10.0 * (approximate / exact).log10();
+        assert!(diff.abs() < 1.0, "{diff:+.2} dB");
     }
 
     #[test]
