@@ -5,6 +5,15 @@
 use quietwheel_tests::{binary, scratch};
 use std::process::Command;
 
+/// Fails with the command's stderr unless it succeeded.
+fn assert_success(run: &std::process::Output) {
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
 fn master(args: &[&str]) -> std::process::Output {
     Command::new(binary("quietwheel-master"))
         .args(args)
@@ -33,11 +42,7 @@ fn modal_command_writes_the_report_and_reads_back_its_own_outline() {
         "--vtk-slices",
         "12",
     ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert_success(&run);
     for file in [
         "modes.csv",
         "modes.json",
@@ -83,11 +88,7 @@ fn modal_command_writes_the_report_and_reads_back_its_own_outline() {
         "--vtk-slices",
         "12",
     ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert_success(&run);
     let first: Vec<f64> = frequencies(&modes);
     let second = frequencies(&std::fs::read_to_string(again.join("modes.csv")).unwrap());
     assert_eq!(first.len(), second.len());
@@ -116,11 +117,7 @@ fn fatigue_command_writes_the_check_and_its_maps() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert_success(&run);
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("fatigue.json")).unwrap()).unwrap();
     let margin = json["margin"].as_f64().unwrap();
@@ -175,22 +172,38 @@ fn noise_command_writes_the_wheel_levels() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert_success(&run);
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("noise.json")).unwrap()).unwrap();
-    let law = json["law_dba"].as_f64().unwrap();
-    // Energy sum of the band levels written beside it.
-    let bands = std::fs::read_to_string(out.join("wheel_swl.csv")).unwrap();
-    let sum: f64 = bands
-        .lines()
-        .skip(1)
-        .map(|l| 10f64.powf(l.split(',').nth(3).unwrap().parse::<f64>().unwrap() / 10.0))
-        .sum();
-    assert!((10.0 * sum.log10() - law).abs() < 1e-9, "{law}");
+    // Each component's level is the energy sum of its band levels written beside it, and
+    // the total that of the three.
+    let bands = std::fs::read_to_string(out.join("swl.csv")).unwrap();
+    let energy_sum = |column: usize| -> f64 {
+        let sum: f64 = bands
+            .lines()
+            .skip(1)
+            .map(|l| 10f64.powf(l.split(',').nth(column).unwrap().parse::<f64>().unwrap() / 10.0))
+            .sum();
+        10.0 * sum.log10()
+    };
+    for (key, column) in [
+        ("law_dba", 3),
+        ("lar_dba", 4),
+        ("lasl_dba", 5),
+        ("lat_dba", 6),
+    ] {
+        let level = json[key].as_f64().unwrap();
+        assert!((energy_sum(column) - level).abs() < 1e-9, "{key}: {level}");
+        assert!((80.0..120.0).contains(&level), "{key}: {level}");
+    }
+    for file in [
+        "swl.svg",
+        "contact_force.csv",
+        "wheel_receptance_point.csv",
+        "track/track_receptance.csv",
+    ] {
+        assert!(out.join(file).exists(), "{file}");
+    }
     let shares = std::fs::read_to_string(out.join("mode_shares.csv")).unwrap();
     let total: f64 = shares
         .lines()
@@ -198,7 +211,7 @@ fn noise_command_writes_the_wheel_levels() {
         .map(|l| l.split(',').nth(5).unwrap().parse::<f64>().unwrap())
         .sum();
     assert!((total - 1.0).abs() < 1e-9);
-    for file in ["contact_force.csv", "contact_force.svg", "wheel_swl.svg"] {
+    for file in ["contact_force.csv", "contact_force.svg", "swl.svg"] {
         assert!(out.join(file).is_file(), "{file} missing");
     }
     let bad = dir.join("bad.toml");
@@ -233,11 +246,7 @@ fn response_surfaces_sweep_every_pair_through_the_workers() {
         "--local-workers",
         "2",
     ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert_success(&run);
     let summary = std::fs::read_to_string(run_dir.join("surfaces/surfaces.csv")).unwrap();
     let rows: Vec<&str> = summary.lines().skip(1).collect();
     assert_eq!(rows.len(), 6, "{summary}");
@@ -294,11 +303,7 @@ fn a_wheel_run_ends_with_its_report() {
         "--local-workers",
         "2",
     ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert_success(&run);
     for file in [
         "convergence.svg",
         "correlation.svg",
@@ -401,4 +406,54 @@ fn bad_modal_inputs_exit_with_status_2_naming_the_problem() {
         assert_eq!(run.status.code(), Some(2), "{args:?}: {stderr}");
         assert!(stderr.contains(needle), "{args:?}: {stderr}");
     }
+}
+
+#[test]
+fn track_command_runs_the_deformable_model_on_an_outline_file() {
+    let dir = scratch("track-deformable");
+    let config = dir.join("track.toml");
+    std::fs::write(&config, include_str!("../configs/track-deformable.toml")).unwrap();
+    let rails = dir.join("rails");
+    assert!(
+        master(&["rail-profiles", "--out", rails.to_str().unwrap()])
+            .status
+            .success()
+    );
+    let out = dir.join("out");
+    let run = master(&[
+        "track",
+        config.to_str().unwrap(),
+        "--rail-outline",
+        rails.join("uic54_modified.outline").to_str().unwrap(),
+        "--max-hz",
+        "400",
+        "--step-hz",
+        "50",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_success(&run);
+    for file in [
+        "track_receptance.csv",
+        "track_decay.csv",
+        "track_waves.csv",
+        "track_receptance.svg",
+    ] {
+        assert!(out.join(file).is_file(), "{file} missing");
+    }
+    let receptance = std::fs::read_to_string(out.join("track_receptance.csv")).unwrap();
+    assert_eq!(receptance.lines().count(), 1 + 8);
+    // A broken outline is refused and named.
+    let broken = dir.join("broken.outline");
+    std::fs::write(&broken, "0 0\n0.1 0\n").unwrap();
+    let run = master(&[
+        "track",
+        config.to_str().unwrap(),
+        "--rail-outline",
+        broken.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("track.rail_outline"));
 }

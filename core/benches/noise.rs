@@ -5,6 +5,7 @@
 //! `cargo bench -p quietwheel-core --bench noise`.
 
 use quietwheel_core::acoustics::roughness::RoughnessSpectrum;
+use quietwheel_core::acoustics::track_noise::{Air, track_radiation};
 use quietwheel_core::acoustics::wheel_noise::{RollingConfig, RollingSetup, wheel_noise};
 use quietwheel_core::axisymmetric::Material;
 use quietwheel_core::track::{TimoshenkoTrack, TrackConfig};
@@ -25,14 +26,20 @@ fn main() {
         .expect("track")
         .tabulate(&grid)
         .expect("grid within the validity limit");
+    let rolling = RollingConfig::default();
+    let air = Air {
+        density: rolling.air_density,
+        sound_speed: rolling.sound_speed,
+    };
+    let radiation = track_radiation(&TrackConfig::default(), air, &grid).expect("radiation");
     let setup = RollingSetup::new(
-        RollingConfig::default(),
+        rolling,
         std::sync::Arc::new(table),
+        radiation,
         0.3,
         &RoughnessSpectrum::cnossos_cast_iron_wheel(),
         &RoughnessSpectrum::iso3095_rail_limit(),
-        2.1e11,
-        0.3,
+        &Material::steel(),
     );
     let once = start.elapsed().as_secs_f64() * 1e3;
     let runs = 15;

@@ -94,6 +94,10 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         grid: GridArgs,
+        /// A rail outline file (the format `rail-profiles` writes) replacing the config's
+        /// parametric profile for the deformable model and the rail radiation.
+        #[arg(long)]
+        rail_outline: Option<PathBuf>,
     },
     /// Print the default track config (thesis Table 4.2).
     DefaultTrackConfig,
@@ -119,8 +123,10 @@ enum Command {
         #[arg(long, default_value = "fatigue")]
         out: PathBuf,
     },
-    /// Wheel rolling noise of one wheel on the config's Timoshenko track: band SWL, L_A,W,
-    /// mode shares, contact force (CSV, JSON, SVG). Rail and sleeper are not computed yet.
+    /// Rolling noise of one wheel on the config's track (Timoshenko or deformable): band
+    /// SWL of wheel, rail and sleeper, L_A,W / L_A,R / L_A,Sl / L_A,T, mode shares, contact
+    /// force, rail receptances and decay rates (CSV, JSON, SVG).
+    #[command(alias = "evaluate")]
     Noise {
         #[command(flatten)]
         wheel: WheelInput,
@@ -379,8 +385,11 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             let grid = grid.frequencies()?;
             let noise = wheel_report::write_noise_report(&section, &config, &grid, &out)?;
             println!(
-                "L_A,W = {:.2} dB(A); report in {}",
+                "L_A,W = {:.2}, L_A,R = {:.2}, L_A,Sl = {:.2}, L_A,T = {:.2} dB(A); report in {}",
                 noise.law,
+                noise.lar,
+                noise.lasl,
+                noise.lat,
                 out.display()
             );
             Ok(ExitCode::SUCCESS)
@@ -405,11 +414,29 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Track { config, out, grid } => {
-            let config = match &config {
+        Command::Track {
+            config,
+            out,
+            grid,
+            rail_outline,
+        } => {
+            let mut config = match &config {
                 Some(path) => track_report::load_track_config(path)?,
                 None => quietwheel_core::track::TrackConfig::default(),
             };
+            if let Some(path) = rail_outline {
+                config.rail_outline =
+                    Some(
+                        std::fs::read_to_string(&path).map_err(|source| ConfigError::Io {
+                            path: path.display().to_string(),
+                            source,
+                        })?,
+                    );
+                config.validate().map_err(|e| ConfigError::Field {
+                    field: e.field,
+                    message: e.message,
+                })?;
+            }
             let grid = grid.frequencies()?;
             track_report::write_track_report(&config, &grid, &out)?;
             println!("track receptances and decay rates in {}", out.display());

@@ -209,22 +209,29 @@ pub fn write_run_report(run_dir: &Path) -> Result<()> {
             let density = problem.material.map_or(7850.0, |m| m.density);
             let _ = writeln!(
                 summary,
-                "| | x1 [m] | x2 [m] | x3 | x4 [m] | L_A,W [dB(A)] | dL_A,W | mass [kg] |"
+                "| | x1 [m] | x2 [m] | x3 | x4 [m] | L_A,W [dB(A)] | dL_A,W | L_A,R | L_A,Sl | L_A,T | dL_A,T | mass [kg] |"
             );
-            let _ = writeln!(summary, "|---|---:|---:|---:|---:|---:|---:|---:|");
+            let _ = writeln!(
+                summary,
+                "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+            );
             for (name, g, section, noise) in [
                 ("reference", &reference[..], &ref_section, &ref_noise),
                 ("best", &genome[..], &best_section, &best_noise),
             ] {
                 let _ = writeln!(
                     summary,
-                    "| {name} | {:.4} | {:.4} | {:.4} | {:.4} | {:.2} | {:+.2} | {:.2} |",
+                    "| {name} | {:.4} | {:.4} | {:.4} | {:.4} | {:.2} | {:+.2} | {:.2} | {:.2} | {:.2} | {:+.2} | {:.2} |",
                     g[0],
                     g[1],
                     g[2],
                     g[3],
                     noise.law,
                     noise.law - ref_noise.law,
+                    noise.lar,
+                    noise.lasl,
+                    noise.lat,
+                    noise.lat - ref_noise.lat,
                     density * section.volume()
                 );
             }
@@ -233,8 +240,9 @@ pub fn write_run_report(run_dir: &Path) -> Result<()> {
                 "\nThesis (4.4, Tables 4.8-4.12 as far as readable): reference L_A,W 101.29 dB(A), \
                  285.92 kg, margin 1.03; all four genes free: LAW-min dL_A,W = -4.96 dB(A) \
                  (x1 = 0.4222 m), NF-max -2.03 dB(A) (x1 = 0.40 m, 247.04 kg, margin 1.84); \
-                 fixed radius: LAW-min -3.94, NF-max -1.11 dB(A). Ours use the Timoshenko track \
-                 and the CNOSSOS-EU/ISO 3095 roughness (docs/validation.md)."
+                 fixed radius: LAW-min -3.94, NF-max -1.11 dB(A); reference rail 98.65, sleeper \
+                 93.92, total 104.16 dB(A). Ours use the config's track model and the \
+                 CNOSSOS-EU/ISO 3095 roughness (docs/validation.md)."
             );
         }
     }

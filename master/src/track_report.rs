@@ -6,6 +6,8 @@ use crate::config::ConfigError;
 use crate::plot::{LineChart, Series};
 use crate::store::write_atomic;
 use anyhow::{Context, Result};
+use quietwheel_core::acoustics::track_noise::{Air, TrackRadiation, track_radiation};
+use quietwheel_core::acoustics::wheel_noise::RollingConfig;
 use quietwheel_core::track::table::TrackError;
 use quietwheel_core::track::{TrackConfig, TrackModel, TrackTable, track_table};
 use std::fmt::Write;
@@ -107,6 +109,25 @@ pub fn compute_track_table(config: &TrackConfig, grid: &[f64]) -> Result<Arc<Tra
         };
         ConfigError::Field {
             field,
+            message: e.to_string(),
+        }
+        .into()
+    })
+}
+
+/// Rail and sleeper radiation of `config` on `grid` for the air of `rolling`.
+pub fn compute_track_radiation(
+    config: &TrackConfig,
+    rolling: &RollingConfig,
+    grid: &[f64],
+) -> Result<Arc<TrackRadiation>> {
+    let air = Air {
+        density: rolling.air_density,
+        sound_speed: rolling.sound_speed,
+    };
+    track_radiation(config, air, grid).map_err(|e| {
+        ConfigError::Field {
+            field: e.field(),
             message: e.to_string(),
         }
         .into()
@@ -232,7 +253,7 @@ const WAVES_PER_BAND: usize = 12;
 fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()> {
     use quietwheel_core::track::deformable::DeformableTrack;
     let (min, max) = (grid[0], grid[grid.len() - 1]);
-    let outline = config.rail_profile.outline()?;
+    let outline = config.rail_section()?;
     let model = DeformableTrack::new(config, &outline, &config.deformable)?;
     let mut csv = String::from(
         "band_centre_hz,wave,wavenumber_re_rad_per_m,wavenumber_im_rad_per_m,decay_db_per_m,vertical_amplitude_m_per_n,lateral_amplitude_m_per_n\n",

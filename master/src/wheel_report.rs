@@ -766,9 +766,12 @@ pub fn write_noise_report(
     let model = WheelModel::new(section, &material, &config.modal)?;
     let solution = model.solve()?;
     let track = crate::track_report::compute_track_table(&config.track, grid)?;
+    let radiation =
+        crate::track_report::compute_track_radiation(&config.track, &config.rolling, grid)?;
     let setup = RollingSetup::new(
         config.rolling.clone(),
         track,
+        radiation,
         config.track.rail.head_transverse_radius,
         &config
             .wheel_roughness
@@ -778,16 +781,31 @@ pub fn write_noise_report(
             .rail_roughness
             .clone()
             .unwrap_or_else(RoughnessSpectrum::iso3095_rail_limit),
-        material.youngs_modulus,
-        material.poisson_ratio,
+        &material,
     );
     let noise = wheel_noise(&setup, section, &solution.modes);
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let mut bands = String::from("band,centre_hz,swl_db,a_weighted_swl_dba\n");
-    for ((b, l), la) in noise.bands.iter().zip(&noise.swl).zip(&noise.swl_a) {
-        let _ = writeln!(bands, "{b},{},{l},{la}", band_centre(*b));
+    let mut bands =
+        String::from("band,centre_hz,wheel_swl_db,wheel_dba,rail_dba,sleeper_dba,total_dba\n");
+    for (i, b) in noise.bands.iter().enumerate() {
+        let parts = [noise.swl_a[i], noise.rail_swl_a[i], noise.sleeper_swl_a[i]];
+        let total = 10.0
+            * parts
+                .iter()
+                .map(|l| 10f64.powf(l / 10.0))
+                .sum::<f64>()
+                .log10();
+        let _ = writeln!(
+            bands,
+            "{b},{},{},{},{},{},{total}",
+            band_centre(*b),
+            noise.swl[i],
+            parts[0],
+            parts[1],
+            parts[2]
+        );
     }
-    write_atomic(dir, "wheel_swl.csv", bands.as_bytes())?;
+    write_atomic(dir, "swl.csv", bands.as_bytes())?;
     let mut shares =
         String::from("number,nodal_diameters,nodal_circles,class,frequency_hz,energy_share\n");
     for (m, share) in solution.modes.iter().zip(&noise.mode_shares) {
@@ -815,6 +833,10 @@ pub fn write_noise_report(
     write_atomic(dir, "contact_force.csv", force.as_bytes())?;
     let summary = serde_json::json!({
         "law_dba": noise.law,
+        "lar_dba": noise.lar,
+        "lasl_dba": noise.lasl,
+        "lat_dba": noise.lat,
+        "track_model": config.track.model,
         "contact": {
             "vertical_stiffness_n_per_m": noise.contact_stiffness,
             "lateral_stiffness_n_per_m": noise.lateral_contact_stiffness,
@@ -823,23 +845,52 @@ pub fn write_noise_report(
         },
         "bands": noise.bands,
         "a_weighted_swl_dba": noise.swl_a,
+        "rail_dba": noise.rail_swl_a,
+        "sleeper_dba": noise.sleeper_swl_a,
         "rolling": config.rolling,
-        "note": "wheel only; rail and sleeper radiation are not computed yet",
     });
     write_atomic(
         dir,
         "noise.json",
         serde_json::to_string_pretty(&summary)?.as_bytes(),
     )?;
+    let component = |name: &str, levels: &[f64]| Series {
+        name: name.into(),
+        points: noise
+            .bands
+            .iter()
+            .zip(levels)
+            .map(|(&b, &l)| (band_centre(b), l))
+            .collect(),
+    };
     let chart = LineChart {
-        title: format!("Wheel sound power, L_A,W = {:.2} dB(A)", noise.law),
+        title: format!(
+            "Sound power: L_A,W {:.2}, L_A,R {:.2}, L_A,Sl {:.2}, L_A,T {:.2} dB(A)",
+            noise.law, noise.lar, noise.lasl, noise.lat
+        ),
         x_label: "one-third-octave band centre [Hz]".into(),
         y_label: "SWL [dB(A) re 1 pW]".into(),
         log_x: true,
         scatter: false,
-        series: vec![swl_series("wheel".into(), &noise)],
+        series: vec![
+            swl_series("wheel".into(), &noise),
+            component("rail", &noise.rail_swl_a),
+            component("sleeper", &noise.sleeper_swl_a),
+        ],
     };
-    write_atomic(dir, "wheel_swl.svg", chart.to_svg().as_bytes())?;
+    write_atomic(dir, "swl.svg", chart.to_svg().as_bytes())?;
+    crate::track_report::write_track_report(&config.track, grid, &dir.join("track"))?;
+    let receptance = wheel_receptance(&solution.modes, grid);
+    write_atomic(
+        dir,
+        "wheel_receptance_point.csv",
+        point_csv(&receptance).as_bytes(),
+    )?;
+    write_atomic(
+        dir,
+        "wheel_receptance.svg",
+        receptance_chart(&receptance).to_svg().as_bytes(),
+    )?;
     let force_chart = LineChart {
         title: "Contact force per 1 Hz line".into(),
         x_label: "frequency [Hz]".into(),

@@ -3,5 +3,7 @@
 //! (2.3.3, 2.6.1, 3.7.1).
 
 pub mod bands;
+pub mod equivalent_sources;
 pub mod roughness;
+pub mod track_noise;
 pub mod wheel_noise;

@@ -11,10 +11,12 @@
 //! and cross receptances are taken in the same directions. The roughness acts vertically
 //! only. The rail's sound power (2.6.2) is not computed here.
 
+use super::track_noise::TrackRadiation;
 use crate::acoustics::bands::{a_weighting, band_centre, band_of};
 use crate::acoustics::roughness::{
     RoughnessSpectrum, contact_filter, line_mean_squares, remington_filter,
 };
+use crate::axisymmetric::Material;
 use crate::contact::{ContactRadii, HertzContact};
 use crate::track::TrackTable;
 use crate::wheel::modal::Mode;
@@ -259,6 +261,8 @@ pub fn radial_efficiency(n: u32, f: f64, wheel_radius: f64, outer: f64, inner: f
 pub struct RollingSetup {
     pub config: RollingConfig,
     pub track: Arc<TrackTable>,
+    /// Rail and sleeper radiation per unit contact force, on the same lines.
+    pub radiation: Arc<TrackRadiation>,
     /// Rail head transverse radius [m].
     pub rail_transverse_radius: f64,
     /// Mean-square combined roughness per 1 Hz line [m^2], unfiltered.
@@ -271,11 +275,11 @@ impl RollingSetup {
     pub fn new(
         config: RollingConfig,
         track: Arc<TrackTable>,
+        radiation: Arc<TrackRadiation>,
         rail_transverse_radius: f64,
         wheel_roughness: &RoughnessSpectrum,
         rail_roughness: &RoughnessSpectrum,
-        youngs_modulus: f64,
-        poisson_ratio: f64,
+        material: &Material,
     ) -> Self {
         let speed = config.speed_kmh / 3.6;
         let roughness = line_mean_squares(
@@ -287,10 +291,11 @@ impl RollingSetup {
         Self {
             config,
             track,
+            radiation,
             rail_transverse_radius,
             roughness,
-            youngs_modulus,
-            poisson_ratio,
+            youngs_modulus: material.youngs_modulus,
+            poisson_ratio: material.poisson_ratio,
         }
     }
 }
@@ -305,6 +310,13 @@ pub struct WheelNoise {
     pub swl: Vec<f64>,
     /// L_A,W (Eq. 3.21) [dB(A)].
     pub law: f64,
+    /// A-weighted band levels of the rail and the sleeper [dB(A) re 1 pW] (2.6.2).
+    pub rail_swl_a: Vec<f64>,
+    pub sleeper_swl_a: Vec<f64>,
+    /// L_A,R, L_A,Sl and the total L_A,T of wheel, rail and sleeper [dB(A)].
+    pub lar: f64,
+    pub lasl: f64,
+    pub lat: f64,
     /// A-weighted energy share of each mode [0, 1], in the order of the modes given.
     pub mode_shares: Vec<f64>,
     /// Vertical contact force per line [N rms], on the analysis grid.
@@ -345,6 +357,8 @@ pub fn wheel_noise(setup: &RollingSetup, section: &WheelSection, modes: &[Mode])
     let first_band = c.first_band;
     let band_count = (c.last_band - c.first_band + 1) as usize;
     let mut band_power = vec![0.0; band_count];
+    let mut rail_power = vec![0.0; band_count];
+    let mut sleeper_power = vec![0.0; band_count];
     let mut mode_energy = vec![0.0; modes.len()];
     let frequencies = &setup.track.frequencies_hz;
     let mut force_v = Vec::with_capacity(frequencies.len());
@@ -394,6 +408,11 @@ pub fn wheel_noise(setup: &RollingSetup, section: &WheelSection, modes: &[Mode])
         force_v.push(unit_force[0].norm() * roughness.sqrt());
         force_l.push(unit_force[1].norm() * roughness.sqrt());
         let band = band_of(f);
+        if (first_band..=c.last_band).contains(&band) {
+            let (rail, sleeper) = setup.radiation.powers(line, unit_force);
+            rail_power[(band - first_band) as usize] += rail * roughness;
+            sleeper_power[(band - first_band) as usize] += sleeper * roughness;
+        }
         let weight = 10f64.powf(a_weighting(band_centre(band)) / 10.0);
         for (index, (m, factor)) in modes.iter().zip(&factors).enumerate() {
             // Modal amplitude per unit roughness, then velocities (Eq. 2.91, 2.13).
@@ -419,27 +438,42 @@ pub fn wheel_noise(setup: &RollingSetup, section: &WheelSection, modes: &[Mode])
         }
     }
     let bands: Vec<i32> = (c.first_band..=c.last_band).collect();
-    let swl: Vec<f64> = band_power
-        .iter()
-        .map(|w| 10.0 * (w / 1e-12).log10())
-        .collect();
-    let swl_a: Vec<f64> = bands
-        .iter()
-        .zip(&swl)
-        .map(|(&b, l)| l + a_weighting(band_centre(b)))
-        .collect();
-    let law = 10.0
-        * swl_a
+    let levels = |powers: &[f64]| -> Vec<f64> {
+        powers.iter().map(|w| 10.0 * (w / 1e-12).log10()).collect()
+    };
+    let weighted = |levels: &[f64]| -> Vec<f64> {
+        bands
+            .iter()
+            .zip(levels)
+            .map(|(&b, l)| l + a_weighting(band_centre(b)))
+            .collect()
+    };
+    let energy_sum = |levels: &[f64]| -> f64 {
+        10.0 * levels
             .iter()
             .map(|l| 10f64.powf(l / 10.0))
             .sum::<f64>()
-            .log10();
+            .log10()
+    };
+    let swl = levels(&band_power);
+    let swl_a = weighted(&swl);
+    let rail_swl_a = weighted(&levels(&rail_power));
+    let sleeper_swl_a = weighted(&levels(&sleeper_power));
+    let law = energy_sum(&swl_a);
+    let lar = energy_sum(&rail_swl_a);
+    let lasl = energy_sum(&sleeper_swl_a);
+    let lat = energy_sum(&[law, lar, lasl]);
     let total: f64 = mode_energy.iter().sum();
     WheelNoise {
         bands,
         swl_a,
         swl,
         law,
+        rail_swl_a,
+        sleeper_swl_a,
+        lar,
+        lasl,
+        lat,
         mode_shares: mode_energy.iter().map(|e| e / total).collect(),
         contact_force_vertical: force_v,
         contact_force_lateral: force_l,
@@ -453,6 +487,7 @@ pub fn wheel_noise(setup: &RollingSetup, section: &WheelSection, modes: &[Mode])
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::acoustics::track_noise::{Air, track_radiation};
     use crate::axisymmetric::Material;
     use crate::track::{TimoshenkoTrack, TrackConfig};
     use crate::wheel::modal::{ModalOptions, WheelModel};
@@ -526,7 +561,20 @@ mod tests {
             contact_filter: filter,
             ..RollingConfig::default()
         };
-        let setup = RollingSetup::new(config, Arc::new(table), 0.3, &wheel, &rail, 2.1e11, 0.3);
+        let air = Air {
+            density: config.air_density,
+            sound_speed: config.sound_speed,
+        };
+        let radiation = track_radiation(&track, air, &grid).unwrap();
+        let setup = RollingSetup::new(
+            config,
+            Arc::new(table),
+            radiation,
+            0.3,
+            &wheel,
+            &rail,
+            &Material::steel(),
+        );
         (wheel_noise(&setup, &section, &modes), modes)
     }
 

@@ -10,6 +10,8 @@
 use super::deformable::DeformableOptions;
 use super::rail_profile::RailProfile;
 use super::table::TrackModel;
+use crate::acoustics::track_noise::TrackRadiationOptions;
+use crate::geometry::{Outline, OutlineError};
 use serde::{Deserialize, Serialize};
 
 /// Bending properties of the rail in one direction.
@@ -93,9 +95,18 @@ pub struct TrackConfig {
     /// Rail cross-section of the deformable model and of the rail radiation.
     #[serde(default = "RailProfile::uic54")]
     pub rail_profile: RailProfile,
+    /// A rail outline in the text format of `crate::geometry::outline` (x lateral, y up,
+    /// foot flat at y = 0, contact at the top of x = 0); replaces `rail_profile` when given.
+    /// (No `skip_serializing_if`: the config also travels as bincode, which needs every
+    /// field.)
+    #[serde(default)]
+    pub rail_outline: Option<String>,
     /// Options of the deformable model.
     #[serde(default)]
     pub deformable: DeformableOptions,
+    /// Options of the rail and sleeper radiation.
+    #[serde(default)]
+    pub radiation: TrackRadiationOptions,
 }
 
 impl Default for TrackConfig {
@@ -141,7 +152,9 @@ impl Default for TrackConfig {
             },
             model: TrackModel::Timoshenko,
             rail_profile: RailProfile::uic54(),
+            rail_outline: None,
             deformable: DeformableOptions::default(),
+            radiation: TrackRadiationOptions::default(),
         }
     }
 }
@@ -288,7 +301,36 @@ impl TrackConfig {
         {
             return Err(TrackConfigError { field, message });
         }
+        self.radiation
+            .validate()
+            .map_err(|(field, message)| TrackConfigError { field, message })?;
+        if self.rail_outline.is_some()
+            && self.radiation.rail_sources == crate::acoustics::track_noise::SourceLayout::Boxes
+        {
+            return Err(TrackConfigError {
+                field: "track.radiation.rail_sources".into(),
+                message:
+                    "`boxes` needs the parametric rail_profile; use `offset` with rail_outline"
+                        .into(),
+            });
+        }
+        self.rail_section().map_err(|e| TrackConfigError {
+            field: if self.rail_outline.is_some() {
+                "track.rail_outline".into()
+            } else {
+                "track.rail_profile".into()
+            },
+            message: e.to_string(),
+        })?;
         Ok(())
+    }
+
+    /// The rail's cross-section: `rail_outline` if given, else the parametric profile.
+    pub fn rail_section(&self) -> Result<Outline, OutlineError> {
+        match &self.rail_outline {
+            Some(text) => Outline::parse(text),
+            None => self.rail_profile.outline(),
+        }
     }
 
     /// Rail cross-section area A = (rho A) / rho [m^2].

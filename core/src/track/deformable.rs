@@ -488,6 +488,24 @@ impl DeformableTrack {
             receptance,
         })
     }
+
+    /// Normal displacement at the surface points of [`RailSlice::surface`] per reduced
+    /// coordinate (points x m).
+    pub fn surface_basis(
+        &self,
+        interpolation: &[[(usize, f64); 3]],
+        normals: &[[f64; 2]],
+    ) -> Mat<f64> {
+        Mat::<f64>::from_fn(interpolation.len(), self.reduced_size(), |p, j| {
+            interpolation[p]
+                .iter()
+                .map(|&(node, w)| {
+                    w * (normals[p][0] * self.basis[(3 * node, j)]
+                        + normals[p][1] * self.basis[(3 * node + 1, j)])
+                })
+                .sum()
+        })
+    }
 }
 
 /// Free waves at the basis wavenumbers and static responses, split into S and A parts and

@@ -11,6 +11,7 @@
 //! radius that matters for the wheel/rail contact (Table 4.2) changes the area by about
 //! 1 %, which the calibration absorbs, and does not matter for the rail's bending.
 
+use crate::acoustics::equivalent_sources::SourceBox;
 use crate::geometry::{Outline, OutlineError};
 
 /// Dimensions of a rail profile in metres; slopes as rise over run.
@@ -89,6 +90,49 @@ impl RailProfile {
         let mut corners = right.clone();
         corners.extend(right.iter().rev().map(|&(x, y, r)| (-x, y, r)));
         Outline::from_corners(&corners)
+    }
+}
+
+impl RailProfile {
+    /// The four boxes of thesis 2.6.2.3 (Fig. 2.23) that hold the rail's equivalent
+    /// sources: head, web, upper (sloped) part of the foot and the foot plate.
+    pub fn source_boxes(&self) -> [SourceBox; 4] {
+        let (hw, tw, fw) = (
+            0.5 * self.head_width,
+            0.5 * self.web_thickness,
+            0.5 * self.foot_width,
+        );
+        let foot_top = self.foot_edge_thickness + self.foot_slope * (fw - tw);
+        let head_bottom = self.height - self.head_depth - self.head_underside_slope * (hw - tw);
+        let head_y = self.height - 0.5 * self.head_depth;
+        let plate_y = 0.5 * self.foot_edge_thickness;
+        // The sloped part is thickest at the web; its box spans half the foot from the web
+        // outwards, where it is still half as thick.
+        let upper_thickness = 0.5 * (foot_top - self.foot_edge_thickness);
+        let upper_y = self.foot_edge_thickness + 0.5 * upper_thickness;
+        let upper_x = 0.5 * (fw + tw);
+        [
+            SourceBox {
+                start: [-hw, head_y],
+                end: [hw, head_y],
+                thickness: self.head_depth,
+            },
+            SourceBox {
+                start: [0.0, foot_top],
+                end: [0.0, head_bottom],
+                thickness: self.web_thickness,
+            },
+            SourceBox {
+                start: [-upper_x, upper_y],
+                end: [upper_x, upper_y],
+                thickness: upper_thickness,
+            },
+            SourceBox {
+                start: [-fw, plate_y],
+                end: [fw, plate_y],
+                thickness: self.foot_edge_thickness,
+            },
+        ]
     }
 }
 

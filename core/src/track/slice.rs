@@ -25,6 +25,7 @@
 //! the foot width, connecting the foot's bottom surface to the sleeper (consistent edge
 //! integrals of the quadratic boundary edges).
 
+use crate::acoustics::equivalent_sources::SurfacePoint;
 use crate::geometry::Outline;
 use crate::mesh::{Mesh, MeshError, MeshOptions, TRIANGLE_GAUSS_6, mesh_outline};
 use crate::numerics::sparse::{SparseError, SymmetricPattern};
@@ -189,6 +190,69 @@ impl RailSlice {
             f[NODE_DOFS * node + direction.node_dof()] += weight;
         }
         f
+    }
+}
+
+/// Two-point Gauss rule on [-1, 1].
+const EDGE_GAUSS: [f64; 2] = [-0.577_350_269_189_625_8, 0.577_350_269_189_625_8];
+
+impl RailSlice {
+    /// Quadrature points of the section's surface, counter-clockwise and about `spacing`
+    /// apart (two-point Gauss on equal parts of every quadratic boundary edge), and for
+    /// each the nodes and shape-function values that interpolate the displacement.
+    pub fn surface(&self, spacing: f64) -> (Vec<SurfacePoint>, Vec<[(usize, f64); 3]>) {
+        let mut points = Vec::new();
+        let mut weights = Vec::new();
+        for &[a, m, b] in &self.ordered_boundary() {
+            let chord = {
+                let (p, q) = (self.mesh.nodes[a], self.mesh.nodes[b]);
+                (p[0] - q[0]).hypot(p[1] - q[1])
+            };
+            let pieces = ((chord / (2.0 * spacing)).ceil() as usize).max(1);
+            let half_width = 1.0 / pieces as f64;
+            for (piece, gauss) in (0..pieces).flat_map(|p| EDGE_GAUSS.map(|g| (p, g))) {
+                let xi = -1.0 + half_width * (2.0 * piece as f64 + 1.0 + gauss);
+                let shape = [0.5 * xi * (xi - 1.0), 1.0 - xi * xi, 0.5 * xi * (xi + 1.0)];
+                let slope = [xi - 0.5, -2.0 * xi, xi + 0.5];
+                let (mut position, mut tangent) = ([0.0; 2], [0.0; 2]);
+                for (k, node) in [a, m, b].into_iter().enumerate() {
+                    for d in 0..2 {
+                        position[d] += shape[k] * self.mesh.nodes[node][d];
+                        tangent[d] += slope[k] * self.mesh.nodes[node][d];
+                    }
+                }
+                let length = tangent[0].hypot(tangent[1]);
+                // Counter-clockwise boundary: the outward normal is the tangent turned right.
+                points.push(SurfacePoint {
+                    position,
+                    normal: [tangent[1] / length, -tangent[0] / length],
+                    weight: length * half_width,
+                });
+                weights.push([(a, shape[0]), (m, shape[1]), (b, shape[2])]);
+            }
+        }
+        (points, weights)
+    }
+
+    /// The boundary edges in order around the section, starting anywhere.
+    fn ordered_boundary(&self) -> Vec<[usize; 3]> {
+        let mut next: std::collections::HashMap<usize, [usize; 3]> =
+            self.boundary.iter().map(|e| (e[0], *e)).collect();
+        let mut ordered = Vec::with_capacity(self.boundary.len());
+        let Some(&first) = self.boundary.first() else {
+            return ordered;
+        };
+        let mut edge = first;
+        while let Some(e) = next.remove(&edge[0]) {
+            ordered.push(e);
+            match next.get(&e[2]) {
+                Some(&n) => edge = n,
+                None => break,
+            }
+        }
+        // Any edge not on the first loop (there is one loop for a simply connected section).
+        ordered.extend(next.into_values());
+        ordered
     }
 }
 

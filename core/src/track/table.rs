@@ -51,6 +51,8 @@ pub enum TrackError {
     Deformable(#[from] DeformableError),
     #[error("the track outline: {0}")]
     Outline(#[from] crate::geometry::OutlineError),
+    #[error("{0}")]
+    Slice(#[from] super::slice::SliceError),
 }
 
 impl TrackError {
@@ -60,7 +62,9 @@ impl TrackError {
             TrackError::Config(e) => e.field.clone(),
             TrackError::Validity(_) => "frequency_grid".into(),
             TrackError::Deformable(DeformableError::Option { field, .. }) => field.clone(),
-            TrackError::Deformable(_) | TrackError::Outline(_) => "track.rail_profile".into(),
+            TrackError::Deformable(_) | TrackError::Outline(_) | TrackError::Slice(_) => {
+                "track.rail_profile".into()
+            }
         }
     }
 }
@@ -105,7 +109,7 @@ pub fn compute_table(
     match config.model {
         TrackModel::Timoshenko => Ok(TimoshenkoTrack::new(config)?.tabulate(frequencies_hz)?),
         TrackModel::Deformable => {
-            let outline = config.rail_profile.outline()?;
+            let outline = config.rail_section()?;
             let track = DeformableTrack::new(config, &outline, &config.deformable)?;
             let mut table = TrackTable {
                 frequencies_hz: frequencies_hz.to_vec(),

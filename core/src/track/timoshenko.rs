@@ -118,16 +118,29 @@ impl TimoshenkoBeam {
         waves
     }
 
+    /// The two waves and their residues: the displacement under a unit force is
+    /// u(z) = sum_j R_j exp(s_j |z|) (Eq. 2.34-2.35).
+    pub fn residues(&self, omega: f64) -> [(Wave, Complex64); 2] {
+        let [c1, c2, _] = self.coefficients(omega);
+        self.waves(omega).map(|w| {
+            let s = w.propagation;
+            (
+                w,
+                -(s * s + c1) / (self.shear_stiffness * (4.0 * s * s * s + 2.0 * c2 * s)),
+            )
+        })
+    }
+
     /// Direct point receptance at the load, Eq. 2.34-2.35 [m/N].
     pub fn point_receptance(&self, omega: f64) -> Complex64 {
-        let [c1, c2, _] = self.coefficients(omega);
-        self.waves(omega)
-            .iter()
-            .map(|w| {
-                let s = w.propagation;
-                -(s * s + c1) / (self.shear_stiffness * (4.0 * s * s * s + 2.0 * c2 * s))
-            })
-            .sum()
+        self.residues(omega).iter().map(|(_, r)| r).sum()
+    }
+
+    /// Sleeper displacement per unit rail displacement of the two-layer foundation:
+    /// k~'_p / (k~'_p + k~'_b - m'_s w^2).
+    pub fn sleeper_transmission(&self, omega: f64) -> Complex64 {
+        self.pad_stiffness
+            / (self.pad_stiffness + self.ballast_stiffness - self.sleeper_mass * omega * omega)
     }
 
     /// The transfer U/F of Eq. 2.29 at real wavenumber k (s = -i k): the integrand of the

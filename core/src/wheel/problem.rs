@@ -6,14 +6,18 @@
 //!
 //! * `obj_nf`: NF-max, Eq. 3.22, 1 / mean of the N_m natural frequencies [1/Hz] (each pair
 //!   of an n >= 1 mode counted twice, as the thesis's 3D mode count does);
-//! * `law_dba`: LAW-min, Eq. 3.21, the wheel's A-weighted sound power level with the
-//!   Timoshenko track of the config (`crate::acoustics::wheel_noise`);
-//! * `mean_frequency_hz`, `mass_kg`, `fatigue_margin` (Delta A_m / delta_sigma_c).
+//! * `law_dba`: LAW-min, Eq. 3.21, the wheel's A-weighted sound power level on the
+//!   config's track (Timoshenko or deformable; `crate::acoustics::wheel_noise`);
+//! * `mean_frequency_hz`, `mass_kg`, `fatigue_margin` (Delta A_m / delta_sigma_c);
+//! * `lat_dba`, `lar_dba`, `lasl_dba`: the total, rail and sleeper levels (2.6.2), which the
+//!   wheel changes through the contact force.
 //!
-//! The track table and the roughness lines are computed once, when the evaluator is built
-//! (once per worker and config).
+//! The track table, the rail and sleeper radiation forms and the roughness lines are
+//! computed once, when the evaluator is built (once per worker and config, and cached per
+//! process by track configuration).
 
 use crate::acoustics::roughness::RoughnessSpectrum;
+use crate::acoustics::track_noise::{Air, track_radiation};
 use crate::acoustics::wheel_noise::{RollingConfig, RollingSetup, WheelNoise, wheel_noise};
 use crate::axisymmetric::Material;
 use crate::evaluation::{Evaluator, Outcome};
@@ -27,12 +31,15 @@ use crate::wheel::section::{WheelError, WheelGenes, WheelSection, WheelTemplate}
 use serde::{Deserialize, Serialize};
 
 /// Objective names of [`WheelSectionEvaluator`], in order.
-pub const WHEEL_OBJECTIVES: [&str; 5] = [
+pub const WHEEL_OBJECTIVES: [&str; 8] = [
     "obj_nf",
     "law_dba",
     "mean_frequency_hz",
     "mass_kg",
     "fatigue_margin",
+    "lat_dba",
+    "lar_dba",
+    "lasl_dba",
 ];
 
 /// Parameters of the wheel section problem (all optional in a run config).
@@ -164,13 +171,20 @@ impl WheelSectionEvaluator {
     pub fn new(config: WheelProblemConfig) -> Result<Self, (String, String)> {
         config.validate()?;
         let material = config.material.unwrap_or_else(Material::steel);
-        let track = track_table(&config.track, &config.grid()).map_err(|e| {
+        let grid = config.grid();
+        let blame = |e: TrackError| {
             let field = match e {
                 TrackError::Validity(_) => "problem.wheel_section.frequency_grid".to_string(),
                 _ => format!("problem.wheel_section.{}", e.field()),
             };
             (field, e.to_string())
-        })?;
+        };
+        let track = track_table(&config.track, &grid).map_err(blame)?;
+        let air = Air {
+            density: config.rolling.air_density,
+            sound_speed: config.rolling.sound_speed,
+        };
+        let radiation = track_radiation(&config.track, air, &grid).map_err(blame)?;
         let wheel = config
             .wheel_roughness
             .clone()
@@ -182,11 +196,11 @@ impl WheelSectionEvaluator {
         let rolling = RollingSetup::new(
             config.rolling.clone(),
             track,
+            radiation,
             config.track.rail.head_transverse_radius,
             &wheel,
             &rail,
-            material.youngs_modulus,
-            material.poisson_ratio,
+            &material,
         );
         Ok(Self {
             config,
@@ -310,7 +324,16 @@ impl Evaluator for WheelSectionEvaluator {
             };
         }
         Outcome::Feasible {
-            objectives: vec![1.0 / mean, noise.law, mean, mass, fatigue.margin],
+            objectives: vec![
+                1.0 / mean,
+                noise.law,
+                mean,
+                mass,
+                fatigue.margin,
+                noise.lat,
+                noise.lar,
+                noise.lasl,
+            ],
             diagnostics: vec![
                 ("modes".into(), frequencies.len() as f64),
                 ("first_frequency_hz".into(), frequencies[0]),

@@ -1,0 +1,558 @@
+//! Sound power of the rail and the sleepers (thesis 2.6.2, Eq. 2.107-2.112) as quadratic
+//! forms of the contact force: per 1 Hz line, W_r = F^H Q_r F and W_sl = F^H Q_sl F with
+//! F = (F_vertical, F_lateral). Q depends only on the track, so it is computed once per
+//! track configuration and shared by every wheel.
+//!
+//! Deformable track: for the N_r least decaying waves n at a frequency, A_n = a_n . F
+//! (amplitudes per unit force, Eq. 2.69), the averaged squared amplitude |A_n|^2 /
+//! (delta_n L) (Eq. 2.74), W'_r,n from the equivalent sources driven by the wave's normal
+//! surface velocity i w Psi_n . n, times the correction C_r of Eq. 2.108-2.111; so
+//! Q_r = sum_n C_r W'_r,n / delta_n conj(a_n) a_n^T (Eq. 2.107, L cancels). The sleeper
+//! (Eq. 2.112): a block l_sl x h_sl whose top moves with the wave's sleeper dof, radiating
+//! W'_sl per unit squared velocity, scaled by b_sl / d_sl.
+//!
+//! Timoshenko track (the documented equivalent): the section moves rigidly with the beam;
+//! each direction's two waves (residues R_j, Eq. 2.34) radiate as rigid translations of the
+//! rail section, and the sleeper moves with k~_p / (k~_p + k~_b - m_s w^2) times the rail.
+//! The empirical cross receptance (Eq. 2.37) is not used for radiation.
+//!
+//! The correction C_r and the equivalent sources are evaluated on a grid of a few points
+//! per one-third-octave band and Q is interpolated (linearly in log frequency) to the lines.
+
+use super::equivalent_sources::{
+    EquivalentSources, SurfacePoint, box_sources, offset_sources, rectangle_surface,
+};
+use crate::track::TimoshenkoTrack;
+use crate::track::config::TrackConfig;
+use crate::track::deformable::DeformableTrack;
+use crate::track::rail_profile::RailProfile;
+use crate::track::slice::{RailMaterial, RailSlice};
+use crate::track::table::{TrackError, TrackModel};
+use faer::{Mat, c64};
+use num_complex::Complex64;
+use std::f64::consts::PI;
+use std::sync::{Arc, Mutex};
+
+/// Options of the rail and sleeper radiation.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrackRadiationOptions {
+    /// Waves summed, the least decaying first (thesis 3.x: N_r = 20).
+    pub rail_waves: usize,
+    /// Points of the radiation grid per one-third-octave band.
+    pub points_per_band: usize,
+    /// Where the rail's triplets sit: `offset` (default: a curve inside the surface, every
+    /// `rail_source_spacing`) or `boxes` (the thesis's centre lines of head, web and foot,
+    /// for the parametric profile only; see docs/validation.md for its accuracy).
+    pub rail_sources: SourceLayout,
+    /// Spacing of the equivalent sources along the rail surface [m].
+    pub rail_source_spacing: f64,
+    /// Spacing of the equivalent sources along the sleeper surface [m].
+    pub sleeper_source_spacing: f64,
+}
+
+impl Default for TrackRadiationOptions {
+    fn default() -> Self {
+        Self {
+            rail_waves: 20,
+            points_per_band: 2,
+            rail_sources: SourceLayout::Offset,
+            rail_source_spacing: 0.005,
+            sleeper_source_spacing: 0.03,
+        }
+    }
+}
+
+impl TrackRadiationOptions {
+    /// Checks the ranges; the error names the field.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let bad = |field: &str, message: String| Err((format!("track.radiation.{field}"), message));
+        if !(1..=500).contains(&self.rail_waves) {
+            return bad(
+                "rail_waves",
+                format!("must be in 1..=500, got {}", self.rail_waves),
+            );
+        }
+        if !(1..=50).contains(&self.points_per_band) {
+            return bad(
+                "points_per_band",
+                format!("must be in 1..=50, got {}", self.points_per_band),
+            );
+        }
+        if !(self.rail_source_spacing >= 0.001 && self.rail_source_spacing <= 0.05) {
+            return bad(
+                "rail_source_spacing",
+                format!(
+                    "must be in [0.001, 0.05] m, got {}",
+                    self.rail_source_spacing
+                ),
+            );
+        }
+        if !(self.sleeper_source_spacing >= 0.005 && self.sleeper_source_spacing <= 0.2) {
+            return bad(
+                "sleeper_source_spacing",
+                format!(
+                    "must be in [0.005, 0.2] m, got {}",
+                    self.sleeper_source_spacing
+                ),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Placement of the rail's equivalent sources.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SourceLayout {
+    #[default]
+    Offset,
+    Boxes,
+}
+
+/// A 2 x 2 Hermitian form of the contact force (vertical, lateral) [W/N^2].
+pub type PowerForm = [[Complex64; 2]; 2];
+
+/// Q_r and Q_sl on the analysis lines.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackRadiation {
+    pub frequencies_hz: Vec<f64>,
+    pub rail: Vec<PowerForm>,
+    pub sleeper: Vec<PowerForm>,
+}
+
+impl TrackRadiation {
+    /// Rail and sleeper power [W] at line `line` for the contact force `force` [N].
+    pub fn powers(&self, line: usize, force: [Complex64; 2]) -> (f64, f64) {
+        let form = |q: &PowerForm| -> f64 {
+            let mut w = Complex64::new(0.0, 0.0);
+            for i in 0..2 {
+                for j in 0..2 {
+                    w += force[i].conj() * q[i][j] * force[j];
+                }
+            }
+            w.re
+        };
+        (form(&self.rail[line]), form(&self.sleeper[line]))
+    }
+}
+
+/// The correction C_r of Eq. 2.108-2.111 for a wave of wavenumber k = delta - i zeta
+/// (delta propagating, zeta decaying) at the air wavenumber `k_air`.
+pub fn radiation_correction(k: Complex64, k_air: f64) -> f64 {
+    let d = k.re.abs() / k_air;
+    let z = k.im.abs() / k_air;
+    let short_circuit = (1.0 + (1.215 * d).powi(2)).sqrt();
+    // Eq. 2.108 / 2.111 (the decay term vanishes for a wave that does not decay).
+    let line = if z == 0.0 {
+        1.0 / short_circuit
+    } else {
+        1.0 / (1.215 * z * z / (d * (1.0 + 1.0 / (z * z))) + short_circuit)
+    };
+    if d >= 0.3 {
+        return line;
+    }
+    let bound = 1.0 / (1.0 - d / 0.8);
+    // Eq. 2.109: sin^2(atan(sqrt((1/z)^2 - (1 - d/0.8)^2))) / sqrt(1 + (1.215 d)^2).
+    let point = || {
+        let argument = (1.0 / (z * z) - (1.0 - d / 0.8).powi(2)).max(0.0).sqrt();
+        argument.atan().sin().powi(2) / short_circuit
+    };
+    if z < 1.0 {
+        point()
+    } else if z < bound {
+        point().max(line)
+    } else {
+        line
+    }
+}
+
+/// Air and the radiation options.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Air {
+    pub density: f64,
+    pub sound_speed: f64,
+}
+
+/// Tables kept at most.
+const CACHED: usize = 8;
+type CacheEntry = (String, Arc<TrackRadiation>);
+static CACHE: Mutex<Vec<CacheEntry>> = Mutex::new(Vec::new());
+
+/// Q_r and Q_sl of `config` on the lines `frequencies_hz`, from the cache when computed
+/// before in this process.
+pub fn track_radiation(
+    config: &TrackConfig,
+    air: Air,
+    frequencies_hz: &[f64],
+) -> Result<Arc<TrackRadiation>, TrackError> {
+    let key = format!("{config:?}|{air:?}|{frequencies_hz:?}");
+    if let Some((_, r)) = CACHE
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .iter()
+        .find(|(k, _)| *k == key)
+    {
+        return Ok(Arc::clone(r));
+    }
+    let radiation = Arc::new(compute_radiation(config, air, frequencies_hz)?);
+    let mut cache = CACHE.lock().unwrap_or_else(|p| p.into_inner());
+    if cache.len() >= CACHED {
+        cache.remove(0);
+    }
+    cache.push((key, Arc::clone(&radiation)));
+    Ok(radiation)
+}
+
+/// A log-spaced grid with `per_band` points per one-third octave covering [min, max].
+fn radiation_grid(min: f64, max: f64, per_band: usize) -> Vec<f64> {
+    let step = 2f64.powf(1.0 / (3.0 * per_band as f64));
+    let count = ((max / min).ln() / step.ln()).ceil().max(1.0) as usize;
+    let ratio = (max / min).powf(1.0 / count as f64);
+    (0..=count).map(|i| min * ratio.powi(i as i32)).collect()
+}
+
+/// The equivalent-source powers are time averages for complex amplitudes (1/2 Re p v^*);
+/// the interaction works with rms (mean-square) lines, whose power is twice that.
+const RMS_POWER: f64 = 2.0;
+
+/// Surface points per source: the fit is over-determined about threefold.
+const POINTS_PER_SOURCE: f64 = 4.0;
+
+/// Depth of the sources as a fraction of the local half thickness.
+const SOURCE_DEPTH: f64 = 0.5;
+
+/// The sleeper block's W' per unit squared top velocity [W/m / (m/s)^2] at `omega`.
+fn sleeper_power(
+    config: &TrackConfig,
+    options: &TrackRadiationOptions,
+    air: Air,
+    omega: f64,
+) -> f64 {
+    let s = &config.sleeper;
+    let spacing = options.sleeper_source_spacing;
+    let per_side = |length: f64| ((length * POINTS_PER_SOURCE / spacing).ceil() as usize).max(4);
+    let surface = rectangle_surface(
+        [-0.5 * s.length, 0.5 * s.length],
+        [-s.height, 0.0],
+        per_side(s.length.max(s.height)),
+    );
+    let sources = offset_sources(&surface, spacing, SOURCE_DEPTH);
+    let esm = EquivalentSources::new(&surface, &sources, omega, air.sound_speed, air.density);
+    // The top side (normal +y) moves with unit velocity; the rest is still.
+    let velocity = Mat::<c64>::from_fn(surface.len(), 1, |i, _| {
+        c64::from(if surface[i].normal[1] > 0.5 { 1.0 } else { 0.0 })
+    });
+    RMS_POWER * esm.power(&velocity)[0]
+}
+
+/// The rail surface of `slice` and its equivalent sources.
+fn rail_surface(
+    slice: &RailSlice,
+    options: &TrackRadiationOptions,
+    profile: &RailProfile,
+) -> RailSurface {
+    let spacing = options.rail_source_spacing;
+    let (points, interpolation) = slice.surface(spacing / POINTS_PER_SOURCE);
+    let sources = match options.rail_sources {
+        SourceLayout::Offset => offset_sources(&points, spacing, SOURCE_DEPTH),
+        SourceLayout::Boxes => box_sources(&profile.source_boxes()),
+    };
+    RailSurface {
+        points,
+        interpolation,
+        sources,
+    }
+}
+
+struct RailSurface {
+    points: Vec<SurfacePoint>,
+    interpolation: Vec<[(usize, f64); 3]>,
+    sources: Vec<[f64; 2]>,
+}
+
+fn compute_radiation(
+    config: &TrackConfig,
+    air: Air,
+    frequencies_hz: &[f64],
+) -> Result<TrackRadiation, TrackError> {
+    config.validate()?;
+    let options = &config.radiation;
+    let min = frequencies_hz.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = frequencies_hz.iter().copied().fold(0.0, f64::max);
+    let grid = if frequencies_hz.is_empty() {
+        Vec::new()
+    } else {
+        radiation_grid(min, max, options.points_per_band)
+    };
+    let outline = config.rail_section()?;
+    let ratio = config.sleeper.width / config.foundation.sleeper_spacing;
+    let mut rail = Vec::with_capacity(grid.len());
+    let mut sleeper = Vec::with_capacity(grid.len());
+    match config.model {
+        TrackModel::Deformable => {
+            let track = DeformableTrack::new(config, &outline, &config.deformable)?;
+            let RailSurface {
+                points: surface,
+                interpolation,
+                sources,
+            } = rail_surface(&track.slice, options, &config.rail_profile);
+            let normals: Vec<[f64; 2]> = surface.iter().map(|p| p.normal).collect();
+            let real_basis = track.surface_basis(&interpolation, &normals);
+            let surface_basis =
+                Mat::<c64>::from_fn(real_basis.nrows(), real_basis.ncols(), |i, j| {
+                    c64::from(real_basis[(i, j)])
+                });
+            for &f in &grid {
+                let omega = 2.0 * PI * f;
+                let k_air = omega / air.sound_speed;
+                let waves = track.solve(f)?;
+                let mut order: Vec<usize> = (0..waves.wavenumbers.len()).collect();
+                order.sort_by(|&a, &b| waves.wavenumbers[b].im.total_cmp(&waves.wavenumbers[a].im));
+                order.truncate(options.rail_waves);
+                let shapes = Mat::<c64>::from_fn(waves.shapes.nrows(), order.len(), |i, j| {
+                    waves.shapes[(i, order[j])]
+                });
+                let displacement = &surface_basis * &shapes;
+                let velocity =
+                    Mat::<c64>::from_fn(displacement.nrows(), displacement.ncols(), |i, j| {
+                        displacement[(i, j)] * c64::new(0.0, omega)
+                    });
+                let esm =
+                    EquivalentSources::new(&surface, &sources, omega, air.sound_speed, air.density);
+                let powers: Vec<f64> = esm.power(&velocity).iter().map(|w| RMS_POWER * w).collect();
+                let w_sleeper = sleeper_power(config, options, air, omega);
+                let (mut qr, mut qs) = (
+                    [[Complex64::new(0.0, 0.0); 2]; 2],
+                    [[Complex64::new(0.0, 0.0); 2]; 2],
+                );
+                for (j, &n) in order.iter().enumerate() {
+                    let k = waves.wavenumbers[n];
+                    let decay = -k.im;
+                    let a = [waves.amplitudes[0][n], waves.amplitudes[1][n]];
+                    let g_rail = radiation_correction(k, k_air) * powers[j] / decay;
+                    let sleeper_velocity2 = (omega * waves.sleeper_shapes[0][n].norm()).powi(2);
+                    let g_sleeper = ratio * w_sleeper * sleeper_velocity2 / decay;
+                    for r in 0..2 {
+                        for c in 0..2 {
+                            let aa = a[r].conj() * a[c];
+                            qr[r][c] += g_rail * aa;
+                            qs[r][c] += g_sleeper * aa;
+                        }
+                    }
+                }
+                rail.push(qr);
+                sleeper.push(qs);
+            }
+        }
+        TrackModel::Timoshenko => {
+            let beams = TimoshenkoTrack::new(config)?;
+            let material = RailMaterial {
+                youngs_modulus: config.rail.youngs_modulus,
+                poisson_ratio: config.rail.poisson_ratio,
+                density: config.rail.density,
+            };
+            // The rail surface only; a coarse mesh is enough for the geometry.
+            let slice = RailSlice::new(&outline, 0.01, &material, 0.0)?;
+            let RailSurface {
+                points: surface,
+                sources,
+                ..
+            } = rail_surface(&slice, options, &config.rail_profile);
+            let rigid = Mat::<c64>::from_fn(surface.len(), 2, |i, d| {
+                // Column 0: vertical (y) translation, column 1: lateral (x).
+                c64::from(surface[i].normal[1 - d])
+            });
+            for &f in &grid {
+                let omega = 2.0 * PI * f;
+                let k_air = omega / air.sound_speed;
+                let esm =
+                    EquivalentSources::new(&surface, &sources, omega, air.sound_speed, air.density);
+                let powers: Vec<f64> = esm.power(&rigid).iter().map(|w| RMS_POWER * w).collect();
+                let w_sleeper = sleeper_power(config, options, air, omega);
+                let (mut qr, mut qs) = (
+                    [[Complex64::new(0.0, 0.0); 2]; 2],
+                    [[Complex64::new(0.0, 0.0); 2]; 2],
+                );
+                for (d, beam) in [&beams.vertical, &beams.lateral].into_iter().enumerate() {
+                    let transmission = beam.sleeper_transmission(omega).norm_sqr();
+                    for (wave, residue) in beam.residues(omega) {
+                        let k = Complex64::i() * wave.propagation;
+                        let decay = -k.im;
+                        let amplitude = residue.norm_sqr() * omega * omega / decay;
+                        qr[d][d] += radiation_correction(k, k_air) * powers[d] * amplitude;
+                        if d == 0 {
+                            qs[0][0] += ratio * w_sleeper * transmission * amplitude;
+                        }
+                    }
+                }
+                rail.push(qr);
+                sleeper.push(qs);
+            }
+        }
+    }
+    Ok(TrackRadiation {
+        frequencies_hz: frequencies_hz.to_vec(),
+        rail: interpolate(&grid, &rail, frequencies_hz),
+        sleeper: interpolate(&grid, &sleeper, frequencies_hz),
+    })
+}
+
+/// Linear interpolation in log frequency from `grid` to `lines`.
+fn interpolate(grid: &[f64], values: &[PowerForm], lines: &[f64]) -> Vec<PowerForm> {
+    lines
+        .iter()
+        .map(|&f| {
+            let upper = grid
+                .partition_point(|&g| g < f)
+                .clamp(1, grid.len().max(2) - 1);
+            if grid.len() < 2 {
+                return values.first().copied().unwrap_or_default();
+            }
+            let (g0, g1) = (grid[upper - 1], grid[upper]);
+            let t = ((f / g0).ln() / (g1 / g0).ln()).clamp(0.0, 1.0);
+            let mut q = [[Complex64::new(0.0, 0.0); 2]; 2];
+            for r in 0..2 {
+                for c in 0..2 {
+                    q[r][c] = values[upper - 1][r][c] * (1.0 - t) + values[upper][r][c] * t;
+                }
+            }
+            q
+        })
+        .collect()
+}
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rail_slice() -> RailSlice {
+        let material = RailMaterial {
+            youngs_modulus: 2.1e11,
+            poisson_ratio: 0.3,
+            density: 7850.0,
+        };
+        RailSlice::new(
+            &RailProfile::uic54().outline().unwrap(),
+            0.01,
+            &material,
+            0.0,
+        )
+        .unwrap()
+    }
+
+    /// Radiation ratios of the rigid rail section translating vertically and laterally:
+    /// W' / (rho c <v_n^2> perimeter).
+    fn rigid_ratios(slice: &RailSlice, spacing: f64, f: f64) -> [f64; 2] {
+        let options = TrackRadiationOptions {
+            rail_source_spacing: spacing,
+            ..TrackRadiationOptions::default()
+        };
+        let surface = rail_surface(slice, &options, &RailProfile::uic54());
+        let rigid = Mat::<c64>::from_fn(surface.points.len(), 2, |i, d| {
+            c64::from(surface.points[i].normal[1 - d])
+        });
+        let omega = 2.0 * PI * f;
+        let esm = EquivalentSources::new(&surface.points, &surface.sources, omega, 343.0, 1.21);
+        let powers = esm.power(&rigid);
+        [0, 1].map(|d| {
+            let mean_square: f64 = surface
+                .points
+                .iter()
+                .map(|p| 0.5 * p.weight * p.normal[1 - d].powi(2))
+                .sum();
+            powers[d] / (1.21 * 343.0 * mean_square)
+        })
+    }
+
+    #[test]
+    fn rail_radiation_converges_with_the_number_of_sources() {
+        let slice = rail_slice();
+        for f in [100.0, 1000.0, 5000.0] {
+            let coarse = rigid_ratios(&slice, 0.005, f);
+            let fine = rigid_ratios(&slice, 0.0025, f);
+            for d in 0..2 {
+                let diff = 10.0 * (fine[d] / coarse[d]).log10();
+                assert!(diff.abs() < 0.5, "{f} Hz, direction {d}: {diff:+.2} dB");
+            }
+        }
+    }
+
+    #[test]
+    fn correction_limits() {
+        // No decay, no propagation: the infinite line source, C_r = 1.
+        let k_air = 10.0;
+        assert!((radiation_correction(Complex64::new(0.0, 0.0), k_air) - 1.0).abs() < 1e-12);
+        assert!((radiation_correction(Complex64::new(1.0, -1e-9), k_air) - 1.0).abs() < 0.01);
+        // Short waves are short-circuited: 1 / sqrt(1 + (1.215 delta / k)^2).
+        let short = radiation_correction(Complex64::new(50.0, 0.0), k_air);
+        assert!((short - 1.0 / (1.0 + 6.075f64.powi(2)).sqrt()).abs() < 1e-12);
+        // Decay lowers it, monotonically over the branches of Eq. 2.108-2.111.
+        let mut last = 1.0;
+        for zeta in [0.5, 2.0, 5.0, 9.0, 12.0, 20.0, 50.0] {
+            let c = radiation_correction(Complex64::new(1.0, -zeta), k_air);
+            assert!(
+                c > 0.0 && c <= last + 1e-12,
+                "zeta {zeta}: {c} after {last}"
+            );
+            last = c;
+        }
+    }
+
+    #[test]
+    fn sleeper_radiation_converges_with_the_number_of_sources() {
+        let config = TrackConfig::default();
+        let air = Air {
+            density: 1.21,
+            sound_speed: 343.0,
+        };
+        for f in [100.0, 1000.0, 4000.0] {
+            let omega = 2.0 * PI * f;
+            let coarse = sleeper_power(&config, &TrackRadiationOptions::default(), air, omega);
+            let fine_options = TrackRadiationOptions {
+                sleeper_source_spacing: 0.015,
+                ..TrackRadiationOptions::default()
+            };
+            let fine = sleeper_power(&config, &fine_options, air, omega);
+            let diff = 10.0 * (fine / coarse).log10();
+            assert!(diff.abs() < 0.5, "{f} Hz: {diff:+.2} dB");
+        }
+    }
+
+    #[test]
+    fn power_forms_are_hermitian_and_positive_for_both_track_models() {
+        let air = Air {
+            density: 1.21,
+            sound_speed: 343.0,
+        };
+        let lines: Vec<f64> = (0..12).map(|i| 100.0 * 1.5f64.powi(i)).collect();
+        for model in [TrackModel::Timoshenko, TrackModel::Deformable] {
+            let config = TrackConfig {
+                model,
+                ..TrackConfig::default()
+            };
+            let radiation = compute_radiation(&config, air, &lines).unwrap();
+            for (line, f) in lines.iter().enumerate() {
+                for q in [radiation.rail[line], radiation.sleeper[line]] {
+                    assert!(
+                        (q[0][1] - q[1][0].conj()).norm()
+                            <= 1e-9 * q[0][0].norm().max(q[1][1].norm())
+                    );
+                    assert!(q[0][0].re >= 0.0 && q[1][1].re >= 0.0);
+                    assert!(q[0][0].re * q[1][1].re >= q[0][1].norm_sqr() * (1.0 - 1e-9));
+                }
+                let (rail, sleeper) = radiation.powers(line, [Complex64::new(1.0, 0.0); 2]);
+                assert!(
+                    rail > 0.0 && sleeper > 0.0,
+                    "{model:?} {f}: {rail} {sleeper}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn rail_radiation_ratio_tends_to_one() {
+        let slice = rail_slice();
+        let ratios = rigid_ratios(&slice, 0.005, 20000.0);
+        assert!(ratios.iter().all(|r| (r - 1.0).abs() < 0.25), "{ratios:?}");
+    }
+}
