@@ -37,7 +37,7 @@ use std::sync::{Arc, Mutex};
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrackRadiationOptions {
-    /// Waves summed, the least decaying first (thesis 3.x: N_r = 20).
+    /// Waves summed, the least decaying first (thesis 3.3.3: N_r = 20).
     pub rail_waves: usize,
     /// Points of the radiation grid per one-third-octave band.
     pub points_per_band: usize,

@@ -50,7 +50,7 @@ const BASIS_RANK_TOLERANCE: f64 = 1e-10;
 pub struct DeformableOptions {
     /// Largest element of the cross-section mesh [m] (issue: <= 10 mm).
     pub max_element_size: f64,
-    /// Slice length L [m] (thesis 3.x: 0.01 m).
+    /// Slice length L [m] (thesis 3.3.3: 0.01 m).
     pub slice_length: f64,
     /// Real wavenumbers [rad/m] at which the basis waves are taken.
     pub basis_wavenumbers: Vec<f64>,
