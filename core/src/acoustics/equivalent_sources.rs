@@ -129,17 +129,12 @@ pub fn rectangle_surface(x: [f64; 2], y: [f64; 2], per_side: usize) -> Vec<Surfa
 /// i.e. bodies up to about 15 wavelengths across).
 const FAR_FIELD_ANGLES: usize = 256;
 
-/// Singular values below this fraction of the largest are dropped from the fit.
-const SINGULAR_TOLERANCE: f64 = match option_env!("QW_TOL") {
-    Some(_) => 1e-6,
-    None => 1e-10,
-};
+/// Tikhonov parameter relative to the largest singular value of the (column-scaled) fit.
+const REGULARISATION: f64 = 1e-10;
 
 /// The equivalent-source problem of one body at one frequency, decomposed once and solved
 /// for any number of surface velocity patterns.
 pub struct EquivalentSources {
-    /// Source pressures alpha at the surface points (points x 3 sources).
-    pressure: Mat<c64>,
     /// Normal pressure gradients gamma, rows scaled by the square root of the weight.
     gradient: Mat<c64>,
     weights: Vec<f64>,
@@ -206,15 +201,13 @@ impl EquivalentSources {
                 let singular: Vec<f64> = svd.S().column_vector().iter().map(|s| s.re).collect();
                 let largest = singular.iter().copied().fold(0.0, f64::max);
                 // Tikhonov filter factors s / (s^2 + lambda^2).
-                let lambda: f64 = std::env::var("QW_LAMBDA")
-                    .map(|v| v.parse().unwrap())
-                    .unwrap_or(SINGULAR_TOLERANCE)
-                    * largest;
+                let lambda = REGULARISATION * largest;
                 let inverse = singular
                     .iter()
                     .map(|&s| s / (s * s + lambda * lambda))
                     .collect();
-                // V with the column scaling folded in: strengths = diag(scale) V S^-1 U^H b.
+                // V with the column scaling folded in: strengths = diag(scale) V F U^H b,
+                // F the filter factors.
                 let v = Mat::<c64>::from_fn(unknowns, singular.len(), |i, j| {
                     svd.V()[(i, j)] * column_scale[i]
                 });
@@ -224,7 +217,6 @@ impl EquivalentSources {
             Err(_) => (Mat::zeros(0, points), Vec::new(), Mat::zeros(unknowns, 0)),
         };
         Self {
-            pressure,
             gradient,
             weights,
             u_adjoint,
@@ -288,21 +280,9 @@ impl EquivalentSources {
         let strengths = &self.v * &projected;
         let fitted = &self.gradient * &strengths;
         let columns = 0..velocities.ncols();
-        let surface_pressure = &self.pressure * &strengths;
         let powers = columns
             .clone()
-            .map(|j| {
-                if std::env::var("QW_SURF").is_ok() {
-                    0.5 * (0..velocities.nrows())
-                        .map(|i| {
-                            self.weights[i]
-                                * (surface_pressure[(i, j)] * velocities[(i, j)].conj()).re
-                        })
-                        .sum::<f64>()
-                } else {
-                    self.far_field_power(strengths.col(j).iter().copied())
-                }
-            })
+            .map(|j| self.far_field_power(strengths.col(j).iter().copied()))
             .collect();
         let errors = columns
             .map(|j| {
