@@ -27,11 +27,11 @@ use crate::track::config::TrackConfig;
 use crate::track::deformable::DeformableTrack;
 use crate::track::rail_profile::RailProfile;
 use crate::track::slice::{RailMaterial, RailSlice};
-use crate::track::table::{TrackError, TrackModel};
+use crate::track::table::{ProcessCache, TrackError, TrackModel};
 use faer::{Mat, c64};
 use num_complex::Complex64;
 use std::f64::consts::PI;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 /// Options of the rail and sleeper radiation.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -167,17 +167,15 @@ pub fn radiation_correction(k: Complex64, k_air: f64) -> f64 {
     }
 }
 
-/// Air and the radiation options.
+/// The air the rail and sleeper radiate into.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Air {
     pub density: f64,
     pub sound_speed: f64,
 }
 
-/// Tables kept at most.
-const CACHED: usize = 8;
-type CacheEntry = (String, Arc<TrackRadiation>);
-static CACHE: Mutex<Vec<CacheEntry>> = Mutex::new(Vec::new());
+/// Radiation tables kept at most.
+static RADIATION: ProcessCache<TrackRadiation> = ProcessCache::new(8);
 
 /// Q_r and Q_sl of `config` on the lines `frequencies_hz`, from the cache when computed
 /// before in this process.
@@ -186,22 +184,9 @@ pub fn track_radiation(
     air: Air,
     frequencies_hz: &[f64],
 ) -> Result<Arc<TrackRadiation>, TrackError> {
-    let key = format!("{config:?}|{air:?}|{frequencies_hz:?}");
-    if let Some((_, r)) = CACHE
-        .lock()
-        .unwrap_or_else(|p| p.into_inner())
-        .iter()
-        .find(|(k, _)| *k == key)
-    {
-        return Ok(Arc::clone(r));
-    }
-    let radiation = Arc::new(compute_radiation(config, air, frequencies_hz)?);
-    let mut cache = CACHE.lock().unwrap_or_else(|p| p.into_inner());
-    if cache.len() >= CACHED {
-        cache.remove(0);
-    }
-    cache.push((key, Arc::clone(&radiation)));
-    Ok(radiation)
+    RADIATION.get_or_compute(format!("{config:?}|{air:?}|{frequencies_hz:?}"), || {
+        compute_radiation(config, air, frequencies_hz)
+    })
 }
 
 /// A log-spaced grid with `per_band` points per one-third octave covering [min, max].
@@ -238,13 +223,30 @@ fn sleeper_power(
         per_side(s.length.max(s.height)),
     );
     let sources = offset_sources(&surface, spacing, SOURCE_DEPTH);
-    let esm = EquivalentSources::new(&surface, &sources, omega, air.sound_speed, air.density);
     // The top side (normal +y) moves with unit velocity; the rest is still.
     let velocity = Mat::<c64>::from_fn(surface.len(), 1, |i, _| {
         c64::from(if surface[i].normal[1] > 0.5 { 1.0 } else { 0.0 })
     });
-    RMS_POWER * esm.power(&velocity)[0]
+    rms_powers(&surface, &sources, air, omega, &velocity)[0]
 }
+
+/// Rms powers per unit length [W/m] of the velocity patterns (columns) on `surface`.
+fn rms_powers(
+    surface: &[SurfacePoint],
+    sources: &[[f64; 2]],
+    air: Air,
+    omega: f64,
+    velocities: &Mat<c64>,
+) -> Vec<f64> {
+    EquivalentSources::new(surface, sources, omega, air.sound_speed, air.density)
+        .power(velocities)
+        .iter()
+        .map(|w| RMS_POWER * w)
+        .collect()
+}
+
+/// An empty 2 x 2 form.
+const ZERO_FORM: PowerForm = [[Complex64::new(0.0, 0.0); 2]; 2];
 
 /// The rail surface of `slice` and its equivalent sources.
 fn rail_surface(
@@ -318,14 +320,9 @@ fn compute_radiation(
                     Mat::<c64>::from_fn(displacement.nrows(), displacement.ncols(), |i, j| {
                         displacement[(i, j)] * c64::new(0.0, omega)
                     });
-                let esm =
-                    EquivalentSources::new(&surface, &sources, omega, air.sound_speed, air.density);
-                let powers: Vec<f64> = esm.power(&velocity).iter().map(|w| RMS_POWER * w).collect();
+                let powers = rms_powers(&surface, &sources, air, omega, &velocity);
                 let w_sleeper = sleeper_power(config, options, air, omega);
-                let (mut qr, mut qs) = (
-                    [[Complex64::new(0.0, 0.0); 2]; 2],
-                    [[Complex64::new(0.0, 0.0); 2]; 2],
-                );
+                let (mut qr, mut qs) = (ZERO_FORM, ZERO_FORM);
                 for (j, &n) in order.iter().enumerate() {
                     let k = waves.wavenumbers[n];
                     let decay = -k.im;
@@ -366,14 +363,9 @@ fn compute_radiation(
             for &f in &grid {
                 let omega = 2.0 * PI * f;
                 let k_air = omega / air.sound_speed;
-                let esm =
-                    EquivalentSources::new(&surface, &sources, omega, air.sound_speed, air.density);
-                let powers: Vec<f64> = esm.power(&rigid).iter().map(|w| RMS_POWER * w).collect();
+                let powers = rms_powers(&surface, &sources, air, omega, &rigid);
                 let w_sleeper = sleeper_power(config, options, air, omega);
-                let (mut qr, mut qs) = (
-                    [[Complex64::new(0.0, 0.0); 2]; 2],
-                    [[Complex64::new(0.0, 0.0); 2]; 2],
-                );
+                let (mut qr, mut qs) = (ZERO_FORM, ZERO_FORM);
                 for (d, beam) in [&beams.vertical, &beams.lateral].into_iter().enumerate() {
                     let transmission = beam.sleeper_transmission(omega).norm_sqr();
                     for (wave, residue) in beam.residues(omega) {
@@ -411,7 +403,7 @@ fn interpolate(grid: &[f64], values: &[PowerForm], lines: &[f64]) -> Vec<PowerFo
             }
             let (g0, g1) = (grid[upper - 1], grid[upper]);
             let t = ((f / g0).ln() / (g1 / g0).ln()).clamp(0.0, 1.0);
-            let mut q = [[Complex64::new(0.0, 0.0); 2]; 2];
+            let mut q = ZERO_FORM;
             for r in 0..2 {
                 for c in 0..2 {
                     q[r][c] = values[upper - 1][r][c] * (1.0 - t) + values[upper][r][c] * t;

@@ -65,15 +65,32 @@ impl RailProfile {
         }
     }
 
-    /// Corners of the right half, bottom centre first, counter-clockwise.
-    fn half_corners(&self) -> Vec<(f64, f64, f64)> {
+    /// Half widths of head, web and foot, and the heights where the foot's top and the
+    /// head's underside meet the web.
+    fn key_dimensions(&self) -> KeyDimensions {
         let (hw, tw, fw) = (
             0.5 * self.head_width,
             0.5 * self.web_thickness,
             0.5 * self.foot_width,
         );
-        let foot_top = self.foot_edge_thickness + self.foot_slope * (fw - tw);
-        let head_bottom = self.height - self.head_depth - self.head_underside_slope * (hw - tw);
+        KeyDimensions {
+            hw,
+            tw,
+            fw,
+            foot_top: self.foot_edge_thickness + self.foot_slope * (fw - tw),
+            head_bottom: self.height - self.head_depth - self.head_underside_slope * (hw - tw),
+        }
+    }
+
+    /// Corners of the right half, bottom centre first, counter-clockwise.
+    fn half_corners(&self) -> Vec<(f64, f64, f64)> {
+        let KeyDimensions {
+            hw,
+            tw,
+            fw,
+            foot_top,
+            head_bottom,
+        } = self.key_dimensions();
         vec![
             (fw, 0.0, self.foot_edge_radius),
             (fw, self.foot_edge_thickness, self.foot_edge_radius),
@@ -97,29 +114,23 @@ impl RailProfile {
     /// The four boxes of thesis 2.6.2.3 (Fig. 2.23) that hold the rail's equivalent
     /// sources: head, web, upper (sloped) part of the foot and the foot plate.
     pub fn source_boxes(&self) -> [SourceBox; 4] {
-        let (hw, tw, fw) = (
-            0.5 * self.head_width,
-            0.5 * self.web_thickness,
-            0.5 * self.foot_width,
-        );
-        let foot_top = self.foot_edge_thickness + self.foot_slope * (fw - tw);
-        let head_bottom = self.height - self.head_depth - self.head_underside_slope * (hw - tw);
+        let d = self.key_dimensions();
         let head_y = self.height - 0.5 * self.head_depth;
         let plate_y = 0.5 * self.foot_edge_thickness;
         // The sloped part is thickest at the web; its box spans half the foot from the web
         // outwards, where it is still half as thick.
-        let upper_thickness = 0.5 * (foot_top - self.foot_edge_thickness);
+        let upper_thickness = 0.5 * (d.foot_top - self.foot_edge_thickness);
         let upper_y = self.foot_edge_thickness + 0.5 * upper_thickness;
-        let upper_x = 0.5 * (fw + tw);
+        let upper_x = 0.5 * (d.fw + d.tw);
         [
             SourceBox {
-                start: [-hw, head_y],
-                end: [hw, head_y],
+                start: [-d.hw, head_y],
+                end: [d.hw, head_y],
                 thickness: self.head_depth,
             },
             SourceBox {
-                start: [0.0, foot_top],
-                end: [0.0, head_bottom],
+                start: [0.0, d.foot_top],
+                end: [0.0, d.head_bottom],
                 thickness: self.web_thickness,
             },
             SourceBox {
@@ -128,12 +139,21 @@ impl RailProfile {
                 thickness: upper_thickness,
             },
             SourceBox {
-                start: [-fw, plate_y],
-                end: [fw, plate_y],
+                start: [-d.fw, plate_y],
+                end: [d.fw, plate_y],
                 thickness: self.foot_edge_thickness,
             },
         ]
     }
+}
+
+/// See [`RailProfile::key_dimensions`].
+struct KeyDimensions {
+    hw: f64,
+    tw: f64,
+    fw: f64,
+    foot_top: f64,
+    head_bottom: f64,
 }
 
 /// Head depth, head underside slope, foot edge thickness, foot slope. With the fishing

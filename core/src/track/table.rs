@@ -69,11 +69,43 @@ impl TrackError {
     }
 }
 
-/// Tables kept at most (each about 0.4 MB on the 4951-line grid).
-const CACHED_TABLES: usize = 8;
+/// A small in-memory cache of per-track results, shared by the whole process: keyed by the
+/// exact inputs' Debug text (f64 Debug output round-trips), oldest entry evicted first.
+pub struct ProcessCache<T> {
+    entries: Mutex<Vec<(String, Arc<T>)>>,
+    capacity: usize,
+}
 
-type CacheEntry = (String, Arc<TrackTable>);
-static CACHE: Mutex<Vec<CacheEntry>> = Mutex::new(Vec::new());
+impl<T> ProcessCache<T> {
+    pub const fn new(capacity: usize) -> Self {
+        Self {
+            entries: Mutex::new(Vec::new()),
+            capacity,
+        }
+    }
+
+    /// The value for `key`, computed by `compute` unless cached.
+    pub fn get_or_compute<E>(
+        &self,
+        key: String,
+        compute: impl FnOnce() -> Result<T, E>,
+    ) -> Result<Arc<T>, E> {
+        let lock = || self.entries.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((_, value)) = lock().iter().find(|(k, _)| *k == key) {
+            return Ok(Arc::clone(value));
+        }
+        let value = Arc::new(compute()?);
+        let mut entries = lock();
+        if entries.len() >= self.capacity {
+            entries.remove(0);
+        }
+        entries.push((key, Arc::clone(&value)));
+        Ok(value)
+    }
+}
+
+/// Tables kept at most (each about 0.4 MB on the 4951-line grid).
+static TABLES: ProcessCache<TrackTable> = ProcessCache::new(8);
 
 /// The track table of `config` on `frequencies_hz`, from the cache when the same
 /// configuration and grid were computed before in this process.
@@ -81,23 +113,9 @@ pub fn track_table(
     config: &TrackConfig,
     frequencies_hz: &[f64],
 ) -> Result<Arc<TrackTable>, TrackError> {
-    // The key is the exact configuration and grid (f64 Debug output round-trips).
-    let key = format!("{config:?}|{frequencies_hz:?}");
-    if let Some((_, table)) = CACHE
-        .lock()
-        .unwrap_or_else(|p| p.into_inner())
-        .iter()
-        .find(|(k, _)| *k == key)
-    {
-        return Ok(Arc::clone(table));
-    }
-    let table = Arc::new(compute_table(config, frequencies_hz)?);
-    let mut cache = CACHE.lock().unwrap_or_else(|p| p.into_inner());
-    if cache.len() >= CACHED_TABLES {
-        cache.remove(0);
-    }
-    cache.push((key, Arc::clone(&table)));
-    Ok(table)
+    TABLES.get_or_compute(format!("{config:?}|{frequencies_hz:?}"), || {
+        compute_table(config, frequencies_hz)
+    })
 }
 
 /// Computes the table without the cache.
