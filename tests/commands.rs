@@ -5,6 +5,17 @@
 use quietwheel_tests::{binary, scratch};
 use std::process::Command;
 
+/// Fails unless the command exits with code 2 (a config error) naming `field`.
+fn assert_refused(args: &[&str], field: &str) {
+    let run = master(args);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&run.stderr).contains(field),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
 /// Fails with the command's stderr unless it succeeded.
 fn assert_success(run: &std::process::Output) {
     assert!(
@@ -148,15 +159,16 @@ fn fatigue_command_writes_the_check_and_its_maps() {
     assert!(String::from_utf8_lossy(&run.stdout).contains("FAILS"));
     let bad = dir.join("bad.toml");
     std::fs::write(&bad, "[fatigue]\nangles = 2\n").unwrap();
-    let run = master(&[
-        "fatigue",
-        "--config",
-        bad.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(run.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&run.stderr).contains("fatigue.angles"));
+    assert_refused(
+        &[
+            "fatigue",
+            "--config",
+            bad.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        "fatigue.angles",
+    );
 }
 
 #[test]
@@ -216,15 +228,16 @@ fn noise_command_writes_the_wheel_levels() {
     }
     let bad = dir.join("bad.toml");
     std::fs::write(&bad, "[rolling]\nspeed_kmh = -3.0\n").unwrap();
-    let run = master(&[
-        "noise",
-        "--config",
-        bad.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(run.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&run.stderr).contains("rolling.speed_kmh"));
+    assert_refused(
+        &[
+            "noise",
+            "--config",
+            bad.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        "rolling.speed_kmh",
+    );
 }
 
 #[test]
@@ -274,14 +287,15 @@ fn response_surfaces_sweep_every_pair_through_the_workers() {
     let evaluations = std::fs::read_to_string(run_dir.join("evaluations.csv")).unwrap();
     assert_eq!(evaluations.lines().count(), 1 + 150);
     // No centre given: a clear error.
-    let run = master(&[
-        "response-surface",
-        config.to_str().unwrap(),
-        "--run-dir",
-        dir.join("x").to_str().unwrap(),
-    ]);
-    assert_eq!(run.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&run.stderr).contains("--centre"));
+    assert_refused(
+        &[
+            "response-surface",
+            config.to_str().unwrap(),
+            "--run-dir",
+            dir.join("x").to_str().unwrap(),
+        ],
+        "--centre",
+    );
 }
 
 #[test]
@@ -446,14 +460,15 @@ fn track_command_runs_the_deformable_model_on_an_outline_file() {
     // A broken outline is refused and named.
     let broken = dir.join("broken.outline");
     std::fs::write(&broken, "0 0\n0.1 0\n").unwrap();
-    let run = master(&[
-        "track",
-        config.to_str().unwrap(),
-        "--rail-outline",
-        broken.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(run.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&run.stderr).contains("track.rail_outline"));
+    assert_refused(
+        &[
+            "track",
+            config.to_str().unwrap(),
+            "--rail-outline",
+            broken.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        "track.rail_outline",
+    );
 }

@@ -195,13 +195,7 @@ pub fn write_modal_report(
     let material = config.material.to_material()?;
     let model = WheelModel::new(section, &material, &config.modal)?;
     let solution = model.solve()?;
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    write_atomic(dir, "section.outline", section.outline.to_text().as_bytes())?;
-    write_atomic(
-        dir,
-        "landmarks.toml",
-        toml::to_string_pretty(&section.landmarks())?.as_bytes(),
-    )?;
+    write_section_files(section, dir)?;
     write_atomic(dir, "modes.csv", modes_csv(&solution).as_bytes())?;
     let quality = model.mesh.quality();
     let summary = serde_json::json!({
@@ -340,6 +334,19 @@ fn rings_csv(h: &WheelReceptance) -> String {
         &names,
         h.rings.iter().map(|r| r.iter().flatten().collect()),
     )
+}
+
+/// Creates `dir` and writes the section's outline and landmarks into it, so every report
+/// can be re-run on exactly its wheel (`--outline` / `--landmarks`).
+fn write_section_files(section: &WheelSection, dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    write_atomic(dir, "section.outline", section.outline.to_text().as_bytes())?;
+    write_atomic(
+        dir,
+        "landmarks.toml",
+        toml::to_string_pretty(&section.landmarks())?.as_bytes(),
+    )?;
+    Ok(())
 }
 
 /// A-weighted band levels of a wheel noise result as a chart series.
@@ -528,13 +535,7 @@ pub fn write_fatigue_report(
     let model = WheelModel::new(section, &material, &config.modal)?;
     let mut factors = model.no_factorizations();
     let result = fatigue_check(&model, &mut factors, &config.fatigue)?;
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    write_atomic(dir, "section.outline", section.outline.to_text().as_bytes())?;
-    write_atomic(
-        dir,
-        "landmarks.toml",
-        toml::to_string_pretty(&section.landmarks())?.as_bytes(),
-    )?;
+    write_section_files(section, dir)?;
     let c = &result.critical;
     let summary = serde_json::json!({
         "feasible": result.feasible,
