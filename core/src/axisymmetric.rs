@@ -142,17 +142,36 @@ pub fn element_parts(mesh: &Mesh, e: usize, material: &Material) -> ElementParts
             db
         };
         let (db0, db1) = (product(&b0), product(&b1));
+        // Each column of B0 has at most three nonzero rows and each of B1 one: the sums
+        // over strain components run over those only, and over the upper triangle (the
+        // three parts are symmetric; the lower one is mirrored below).
         for i in 0..18 {
-            for j in 0..18 {
+            let mut column0 = [(0, 0.0); 6];
+            let mut count0 = 0;
+            let mut column1 = [(0, 0.0); 6];
+            let mut count1 = 0;
+            for q in 0..6 {
+                if b0[q][i] != 0.0 {
+                    column0[count0] = (q, b0[q][i]);
+                    count0 += 1;
+                }
+                if b1[q][i] != 0.0 {
+                    column1[count1] = (q, b1[q][i]);
+                    count1 += 1;
+                }
+            }
+            for j in i..18 {
                 let mut s00 = 0.0;
                 let mut s01 = 0.0;
                 let mut s10 = 0.0;
                 let mut s11 = 0.0;
-                for q in 0..6 {
-                    s00 += b0[q][i] * db0[q][j];
-                    s01 += b0[q][i] * db1[q][j];
-                    s10 += b1[q][i] * db0[q][j];
-                    s11 += b1[q][i] * db1[q][j];
+                for &(q, b) in &column0[..count0] {
+                    s00 += b * db0[q][j];
+                    s01 += b * db1[q][j];
+                }
+                for &(q, b) in &column1[..count1] {
+                    s10 += b * db0[q][j];
+                    s11 += b * db1[q][j];
                 }
                 parts.k0[i][j] += w * s00;
                 parts.k1[i][j] += w * (s01 + s10);
@@ -168,7 +187,20 @@ pub fn element_parts(mesh: &Mesh, e: usize, material: &Material) -> ElementParts
             }
         }
     }
+    for part in [&mut parts.k0, &mut parts.k1, &mut parts.k2] {
+        mirror_upper_triangle(part);
+    }
     parts
+}
+
+/// Copies the upper triangle of a square matrix into its lower one.
+fn mirror_upper_triangle(matrix: &mut [[f64; 18]; 18]) {
+    for i in 1..18 {
+        let (above, below) = matrix.split_at_mut(i);
+        for (j, row) in above.iter().enumerate() {
+            below[0][j] = row[i];
+        }
+    }
 }
 
 /// Stiffness and consistent mass (18 x 18, row-major) of element `e` for harmonic `n`.

@@ -12,6 +12,7 @@
 //! `|beta_j s_j|` falls below `tolerance * theta`.
 
 use super::sparse::{Cholesky, SymmetricPattern};
+use super::{axpy, dot};
 use nalgebra::{DMatrix, SymmetricEigen};
 use thiserror::Error;
 
@@ -96,6 +97,17 @@ pub fn smallest_eigenpairs(
     Lanczos::new(shift, *options).smallest(pencil, count)
 }
 
+/// Estimates of the lowest eigenvalues from a partly converged Lanczos run, ascending.
+/// `upper[i]` is the i-th Ritz value, an upper bound of the i-th eigenvalue (interlacing);
+/// `lower[i]` bounds from below the eigenvalue the i-th Ritz pair approximates (from its
+/// residual), the i-th eigenvalue itself as long as no lower one has been missed, which
+/// a random start vector makes improbable.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RitzEstimates {
+    pub upper: Vec<f64>,
+    pub lower: Vec<f64>,
+}
+
 /// A Lanczos iteration that can be resumed: asking for more eigenpairs later extends the
 /// same Krylov basis instead of starting again.
 pub struct Lanczos {
@@ -108,6 +120,16 @@ pub struct Lanczos {
     beta: Vec<f64>,
     /// The next basis vector and its mass product (after the first step).
     next: Option<(Vec<f64>, Vec<f64>)>,
+    /// The norm of the last residual (0 on an invariant subspace).
+    last_beta: f64,
+}
+
+/// The Ritz pairs of the current tridiagonal matrix: theta descending, the last
+/// component of each eigenvector of T, and the eigenvectors themselves.
+struct RitzPairs {
+    theta: Vec<f64>,
+    vectors: DMatrix<f64>,
+    residual: Vec<f64>,
 }
 
 impl Lanczos {
@@ -121,6 +143,7 @@ impl Lanczos {
             alpha: Vec::new(),
             beta: Vec::new(),
             next: None,
+            last_beta: 0.0,
         }
     }
 
@@ -130,12 +153,23 @@ impl Lanczos {
     }
 
     /// Removes from `z` its components along the basis in the M inner product (classical
-    /// Gram-Schmidt, twice: full re-orthogonalisation).
+    /// Gram-Schmidt, twice: full re-orthogonalisation). Each pass forms all coefficients
+    /// first and then subtracts them block by block, so `z` stays in cache.
     fn orthogonalise(&self, z: &mut [f64]) {
+        let k = self.basis.len();
+        if k == 0 {
+            return;
+        }
+        let mut coefficients = vec![0.0; k];
         for _ in 0..2 {
-            for (v, mv) in self.basis.iter().zip(&self.mass_basis) {
-                let c = dot(z, mv);
-                axpy(-c, v, z);
+            for (c, mv) in coefficients.iter_mut().zip(&self.mass_basis) {
+                *c = dot(z, mv);
+            }
+            for (start, block) in (0..z.len()).step_by(BLOCK).zip(z.chunks_mut(BLOCK)) {
+                let end = start + block.len();
+                for (c, v) in coefficients.iter().zip(&self.basis) {
+                    axpy(-c, &v[start..end], block);
+                }
             }
         }
     }
@@ -160,12 +194,64 @@ impl Lanczos {
         Ok((z, mz))
     }
 
-    /// The `count` smallest eigenpairs, continuing the iteration as far as needed.
-    pub fn smallest(
+    /// One Lanczos step; returns whether it ended on an invariant subspace.
+    fn step(&mut self, pencil: &impl ShiftedPencil) -> Result<bool, LanczosError> {
+        let (q, mq) = match self.next.take() {
+            Some(pair) => pair,
+            None if self.basis.is_empty() => self.fresh_direction(pencil)?,
+            None => {
+                // The last step ended on an invariant subspace.
+                self.beta.push(0.0);
+                self.fresh_direction(pencil)?
+            }
+        };
+        // z = Op q = (K - sigma M)^-1 M q.
+        let mut z = mq.clone();
+        pencil.solve(&mut z);
+        let a = dot(&z, &mq);
+        self.alpha.push(a);
+        self.basis.push(q);
+        self.mass_basis.push(mq);
+        self.orthogonalise(&mut z);
+        let mut mz = vec![0.0; z.len()];
+        pencil.mass(&z, &mut mz);
+        let b2 = dot(&z, &mz);
+        let invariant = b2 <= (1e-14 * a.abs()).powi(2);
+        if invariant {
+            self.last_beta = 0.0;
+        } else {
+            let b = b2.max(0.0).sqrt();
+            scale(&mut z, 1.0 / b);
+            scale(&mut mz, 1.0 / b);
+            self.beta.push(b);
+            self.last_beta = b;
+            self.next = Some((z, mz));
+        }
+        Ok(invariant)
+    }
+
+    /// Ritz pairs of the basis so far.
+    fn ritz_pairs(&self) -> RitzPairs {
+        let steps = self.steps();
+        let (theta, vectors) = tridiagonal_eigen(&self.alpha, &self.beta[..steps - 1]);
+        let residual = (0..theta.len())
+            .map(|i| (self.last_beta * vectors[(steps - 1, i)]).abs())
+            .collect();
+        RitzPairs {
+            theta,
+            vectors,
+            residual,
+        }
+    }
+
+    /// Steps until the `count` largest Ritz values of the operator have residuals below
+    /// `tolerance * theta` (or the basis spans the whole space).
+    fn advance(
         &mut self,
         pencil: &impl ShiftedPencil,
         count: usize,
-    ) -> Result<Eigenpairs, LanczosError> {
+        tolerance: f64,
+    ) -> Result<RitzPairs, LanczosError> {
         let n = pencil.dim();
         if count > n {
             return Err(LanczosError::TooMany {
@@ -173,6 +259,49 @@ impl Lanczos {
                 dim: n,
             });
         }
+        let max_steps = n.min(20 * count + 200);
+        let converged = |pairs: &RitzPairs| {
+            pairs.theta.len() >= count
+                && (0..count).all(|i| {
+                    pairs.theta[i] > 0.0 && pairs.residual[i] <= tolerance * pairs.theta[i]
+                })
+        };
+        if self.steps() >= count {
+            let pairs = self.ritz_pairs();
+            if converged(&pairs) {
+                return Ok(pairs);
+            }
+        }
+        loop {
+            let invariant = self.step(pencil)?;
+            let steps = self.steps();
+            // The Ritz values are cheap to form for these short runs: checked every step.
+            if steps >= count || invariant || steps == max_steps {
+                let pairs = self.ritz_pairs();
+                if converged(&pairs) {
+                    return Ok(pairs);
+                }
+                if steps >= max_steps {
+                    let done = (0..count.min(pairs.theta.len()))
+                        .take_while(|&i| pairs.residual[i] <= tolerance * pairs.theta[i].abs())
+                        .count();
+                    return Err(LanczosError::NotConverged {
+                        steps,
+                        converged: done,
+                        wanted: count,
+                    });
+                }
+            }
+        }
+    }
+
+    /// The `count` smallest eigenpairs, converged to the options' tolerance, continuing
+    /// the iteration as far as needed.
+    pub fn smallest(
+        &mut self,
+        pencil: &impl ShiftedPencil,
+        count: usize,
+    ) -> Result<Eigenpairs, LanczosError> {
         if count == 0 {
             return Ok(Eigenpairs {
                 values: Vec::new(),
@@ -180,65 +309,53 @@ impl Lanczos {
                 steps: self.steps(),
             });
         }
-        let max_steps = n.min(20 * count + 200);
-        let tol = self.options.tolerance;
-        let mut check_at = (count + 8).min(max_steps).max(self.steps().min(max_steps));
-        loop {
-            let (q, mq) = match self.next.take() {
-                Some(pair) => pair,
-                None if self.basis.is_empty() => self.fresh_direction(pencil)?,
-                None => {
-                    // The last step ended on an invariant subspace.
-                    self.beta.push(0.0);
-                    self.fresh_direction(pencil)?
-                }
-            };
-            // z = Op q = (K - sigma M)^-1 M q.
-            let mut z = mq.clone();
-            pencil.solve(&mut z);
-            let a = dot(&z, &mq);
-            self.alpha.push(a);
-            self.basis.push(q);
-            self.mass_basis.push(mq);
-            self.orthogonalise(&mut z);
-            let mut mz = vec![0.0; n];
-            pencil.mass(&z, &mut mz);
-            let b2 = dot(&z, &mz);
-            let steps = self.basis.len();
-            let invariant = b2 <= (1e-14 * a.abs()).powi(2);
-            let b = if invariant { 0.0 } else { b2.max(0.0).sqrt() };
-            if !invariant {
-                scale(&mut z, 1.0 / b);
-                scale(&mut mz, 1.0 / b);
-                self.beta.push(b);
-                self.next = Some((z, mz));
+        let pairs = self.advance(pencil, count, self.options.tolerance)?;
+        let n = pencil.dim();
+        let mut values = Vec::with_capacity(count);
+        let mut vectors = Vec::with_capacity(count);
+        for i in 0..count {
+            values.push(self.shift + 1.0 / pairs.theta[i]);
+            let mut x = vec![0.0; n];
+            for (k, v) in self.basis.iter().enumerate() {
+                axpy(pairs.vectors[(k, i)], v, &mut x);
             }
-            if steps >= check_at || steps == max_steps || (invariant && steps >= count) {
-                if let Some(result) = converged_pairs(
-                    &self.alpha,
-                    &self.beta[..steps - 1],
-                    b,
-                    &self.basis,
-                    self.shift,
-                    count,
-                    tol,
-                ) {
-                    return Ok(result);
-                }
-                check_at = steps + 1 + steps / 8;
-            }
-            if steps >= max_steps {
-                let converged =
-                    converged_count(&self.alpha, &self.beta[..steps - 1], b, count, tol);
-                return Err(LanczosError::NotConverged {
-                    steps,
-                    converged,
-                    wanted: count,
-                });
-            }
+            vectors.push(x);
         }
+        Ok(Eigenpairs {
+            values,
+            vectors,
+            steps: self.steps(),
+        })
+    }
+
+    /// Estimates of the `count` smallest eigenvalues, each Ritz pair converged to the
+    /// relative residual `tolerance` (looser than the options' one: enough to decide
+    /// which eigenvalues lie below a limit), continuing the iteration as far as needed.
+    pub fn estimates(
+        &mut self,
+        pencil: &impl ShiftedPencil,
+        count: usize,
+        tolerance: f64,
+    ) -> Result<RitzEstimates, LanczosError> {
+        if count == 0 {
+            return Ok(RitzEstimates {
+                upper: Vec::new(),
+                lower: Vec::new(),
+            });
+        }
+        let pairs = self.advance(pencil, count, tolerance)?;
+        let upper = (0..count)
+            .map(|i| self.shift + 1.0 / pairs.theta[i])
+            .collect();
+        let lower = (0..count)
+            .map(|i| self.shift + 1.0 / (pairs.theta[i] + pairs.residual[i]))
+            .collect();
+        Ok(RitzEstimates { upper, lower })
     }
 }
+
+/// Length of the blocks in which the orthogonalisation subtracts the basis vectors.
+const BLOCK: usize = 1024;
 
 /// Ritz values (descending theta) and vectors of the tridiagonal matrix.
 fn tridiagonal_eigen(alpha: &[f64], beta: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
@@ -257,61 +374,6 @@ fn tridiagonal_eigen(alpha: &[f64], beta: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
     let values = order.iter().map(|&i| eigen.eigenvalues[i]).collect();
     let vectors = DMatrix::from_fn(m, m, |r, c| eigen.eigenvectors[(r, order[c])]);
     (values, vectors)
-}
-
-fn converged_count(alpha: &[f64], beta: &[f64], b: f64, count: usize, tol: f64) -> usize {
-    let (theta, s) = tridiagonal_eigen(alpha, beta);
-    let last = alpha.len() - 1;
-    (0..count.min(theta.len()))
-        .take_while(|&i| (b * s[(last, i)]).abs() <= tol * theta[i].abs())
-        .count()
-}
-
-fn converged_pairs(
-    alpha: &[f64],
-    beta: &[f64],
-    b: f64,
-    basis: &[Vec<f64>],
-    shift: f64,
-    count: usize,
-    tol: f64,
-) -> Option<Eigenpairs> {
-    let (theta, s) = tridiagonal_eigen(alpha, beta);
-    if theta.len() < count {
-        return None;
-    }
-    let last = alpha.len() - 1;
-    for i in 0..count {
-        if theta[i] <= 0.0 || (b * s[(last, i)]).abs() > tol * theta[i] {
-            return None;
-        }
-    }
-    let n = basis[0].len();
-    let mut values = Vec::with_capacity(count);
-    let mut vectors = Vec::with_capacity(count);
-    for i in 0..count {
-        values.push(shift + 1.0 / theta[i]);
-        let mut x = vec![0.0; n];
-        for (k, v) in basis.iter().enumerate() {
-            axpy(s[(k, i)], v, &mut x);
-        }
-        vectors.push(x);
-    }
-    Some(Eigenpairs {
-        values,
-        vectors,
-        steps: alpha.len(),
-    })
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
-    for (yi, xi) in y.iter_mut().zip(x) {
-        *yi += a * xi;
-    }
 }
 
 fn scale(x: &mut [f64], a: f64) {
@@ -445,6 +507,37 @@ mod tests {
         assert!(pairs.values[0].abs() < 1e-10, "{}", pairs.values[0]);
         let exact = reference(&chain);
         assert!((pairs.values[2] - exact[2]).abs() < 1e-9 * exact[2]);
+    }
+
+    #[test]
+    fn loose_estimates_bracket_the_eigenvalues_and_resume_to_full_accuracy() {
+        // Shift 0 (the chain is held at one end), as for a clamped wheel: the relative
+        // residual then bounds the relative error of the eigenvalue.
+        let shift = 0.0;
+        let chain = Chain::new(300, shift, true);
+        let exact = reference(&chain);
+        let mut lanczos = Lanczos::new(shift, LanczosOptions::default());
+        let estimates = lanczos.estimates(&chain, 4, 1e-3).unwrap();
+        let loose_steps = lanczos.steps();
+        for (i, exact) in exact.iter().take(4).enumerate() {
+            let (lower, upper) = (estimates.lower[i], estimates.upper[i]);
+            // Ritz values bound from above; the residual interval contains the eigenvalue
+            // (to the rounding of the dense reference, about 1e-15 of the largest one).
+            let rounding = 1e-9 * exact;
+            assert!(upper >= exact - rounding, "{i}: {upper} < {exact}");
+            assert!(lower <= exact + rounding, "{i}: {lower} > {exact}");
+            assert!(upper - lower < 0.01 * upper, "{i}: [{lower}, {upper}]");
+        }
+        // The same run continues to the full tolerance: more steps, the same values.
+        let pairs = lanczos.smallest(&chain, 4).unwrap();
+        assert!(
+            pairs.steps > loose_steps,
+            "{} vs {loose_steps}",
+            pairs.steps
+        );
+        for (ours, theirs) in pairs.values.iter().zip(&exact) {
+            assert!((ours - theirs).abs() <= 1e-8 * theirs, "{ours} vs {theirs}");
+        }
     }
 
     #[test]

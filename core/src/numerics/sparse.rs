@@ -2,15 +2,18 @@
 //! compressed columns) and the element-to-storage scatter map are built once per mesh and
 //! reused for every harmonic, shift and load case; values are refilled in place. The
 //! Cholesky factorization is faer's supernodal one, with its symbolic analysis (ordering,
-//! elimination tree) also done once per pattern.
+//! elimination tree) also done once per pattern. A single right-hand side is solved by a
+//! streaming pass over the supernodes of the factor (the eigen-solver's case: memory
+//! bound, with small supernodes), several at once by faer's blocked solve.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-use faer::{Conj, MatMut, Par, Side};
+use faer::{Par, Side};
 use std::cell::RefCell;
 use std::sync::Arc;
 use thiserror::Error;
@@ -44,6 +47,61 @@ pub enum SparseError {
     TooLarge(usize),
 }
 
+/// Renumbers the free dofs in a fill-reducing order: approximate minimum degree on the
+/// graph of nodes that share an element (a third of the size of the dof graph for three
+/// components), each node's free dofs kept together. Dof `components * node + d` is
+/// free index `free[..]`; the free indices are permuted in place.
+pub fn order_free_dofs(
+    nodes: usize,
+    components: usize,
+    elements: &[[usize; 6]],
+    free: &mut [Option<usize>],
+) -> Result<(), SparseError> {
+    let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); nodes];
+    for element in elements {
+        for &a in element {
+            for &b in element {
+                if a != b {
+                    neighbours[a].push(b);
+                }
+            }
+        }
+    }
+    let mut col_ptr = Vec::with_capacity(nodes + 1);
+    let mut row_idx = Vec::new();
+    col_ptr.push(0);
+    for list in &mut neighbours {
+        list.sort_unstable();
+        list.dedup();
+        row_idx.extend_from_slice(list);
+        col_ptr.push(row_idx.len());
+    }
+    let nnz = row_idx.len();
+    let graph = SymbolicSparseColMat::new_checked(nodes, nodes, col_ptr, None, row_idx);
+    let mut order = vec![0usize; nodes];
+    let mut position = vec![0usize; nodes];
+    let mut scratch = MemBuffer::try_new(amd::order_scratch::<usize>(nodes, nnz))
+        .map_err(|_| SparseError::Factorization("out of memory".into()))?;
+    amd::order(
+        &mut order,
+        &mut position,
+        graph.as_ref(),
+        amd::Control::default(),
+        MemStack::new(&mut scratch),
+    )
+    .map_err(|e| SparseError::Factorization(format!("{e:?}")))?;
+    let mut next = 0;
+    for &node in &order {
+        for slot in &mut free[components * node..components * (node + 1)] {
+            if slot.is_some() {
+                *slot = Some(next);
+                next += 1;
+            }
+        }
+    }
+    Ok(())
+}
+
 impl SymmetricPattern {
     /// Pattern of element matrices with `local` dofs each: `element_dofs(e)` gives the
     /// global dof of every local dof, and `free[d]` the free index of global dof `d`
@@ -55,27 +113,40 @@ impl SymmetricPattern {
         free: &[Option<usize>],
     ) -> Result<Self, SparseError> {
         let dim = free.iter().flatten().count();
-        // Column lists of row indices (lower triangle: row >= column).
-        let mut columns: Vec<Vec<usize>> = vec![Vec::new(); dim];
-        let mut element_free = Vec::with_capacity(elements);
-        for e in 0..elements {
-            let dofs: Vec<Option<usize>> = element_dofs(e).into_iter().map(|d| free[d]).collect();
+        let element_free: Vec<Vec<Option<usize>>> = (0..elements)
+            .map(|e| element_dofs(e).into_iter().map(|d| free[d]).collect())
+            .collect();
+        // The elements of every free dof (compressed), then each column's rows (the free
+        // dofs at or below it in those elements), gathered in one reused buffer.
+        let mut start = vec![0usize; dim + 1];
+        for dofs in &element_free {
             for &a in dofs.iter().flatten() {
-                for &b in dofs.iter().flatten() {
-                    if a >= b {
-                        columns[b].push(a);
-                    }
-                }
+                start[a + 1] += 1;
             }
-            element_free.push(dofs);
+        }
+        for a in 0..dim {
+            start[a + 1] += start[a];
+        }
+        let mut filled = start.clone();
+        let mut incident = vec![0usize; start[dim]];
+        for (e, dofs) in element_free.iter().enumerate() {
+            for &a in dofs.iter().flatten() {
+                incident[filled[a]] = e;
+                filled[a] += 1;
+            }
         }
         let mut col_ptr = Vec::with_capacity(dim + 1);
         let mut row_idx = Vec::new();
         col_ptr.push(0);
-        for column in &mut columns {
-            column.sort_unstable();
-            column.dedup();
-            row_idx.extend_from_slice(column);
+        let mut rows = Vec::new();
+        for column in 0..dim {
+            rows.clear();
+            for &e in &incident[start[column]..start[column + 1]] {
+                rows.extend(element_free[e].iter().flatten().filter(|&&a| a >= column));
+            }
+            rows.sort_unstable();
+            rows.dedup();
+            row_idx.extend_from_slice(&rows);
             col_ptr.push(row_idx.len());
         }
         if row_idx.len() >= NONE as usize {
@@ -161,10 +232,36 @@ impl SymmetricPattern {
 
     /// Symbolic Cholesky analysis (fill-reducing ordering and elimination tree).
     pub fn analyse(&self) -> Result<CholeskyAnalysis, SparseError> {
+        self.analyse_with(SymmetricOrdering::Amd)
+    }
+
+    /// Symbolic Cholesky analysis keeping the numbering of the unknowns, for a pattern
+    /// built on dofs already in a fill-reducing order ([`order_free_dofs`]): the numeric
+    /// factorizations then need no permuted copy of the matrix, nor the solves of the
+    /// vectors.
+    pub fn analyse_in_given_order(&self) -> Result<CholeskyAnalysis, SparseError> {
+        self.analyse_with(SymmetricOrdering::Identity)
+    }
+
+    fn analyse_with(
+        &self,
+        ordering: SymmetricOrdering<'_, usize>,
+    ) -> Result<CholeskyAnalysis, SparseError> {
+        // Without a reordering, faer's symbolic analysis reads the pattern as the upper
+        // triangle whatever side is named: it is given the transpose of ours (the
+        // numeric factorizations then take the lower triangle as it is).
+        let upper;
+        let (pattern, side) = match ordering {
+            SymmetricOrdering::Identity => {
+                upper = self.transposed();
+                (upper.as_ref(), Side::Upper)
+            }
+            _ => (self.symbolic.as_ref(), Side::Lower),
+        };
         let symbolic = factorize_symbolic_cholesky(
-            self.symbolic.as_ref(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
+            pattern,
+            side,
+            ordering,
             CholeskySymbolicParams {
                 supernodal_flop_ratio_threshold:
                     faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
@@ -172,9 +269,34 @@ impl SymmetricPattern {
             },
         )
         .map_err(|e| SparseError::Factorization(format!("{e:?}")))?;
+        let layout = Arc::new(SupernodalLayout::of(&symbolic)?);
         Ok(CholeskyAnalysis {
             symbolic: Arc::new(symbolic),
+            layout,
         })
+    }
+
+    /// The pattern of the upper triangle (the transpose of the stored lower one).
+    fn transposed(&self) -> SymbolicSparseColMat<usize> {
+        let col_ptr = self.symbolic.col_ptr();
+        let row_idx = self.symbolic.row_idx();
+        let mut upper_ptr = vec![0usize; self.dim + 1];
+        for &row in row_idx {
+            upper_ptr[row + 1] += 1;
+        }
+        for row in 0..self.dim {
+            upper_ptr[row + 1] += upper_ptr[row];
+        }
+        let mut filled = upper_ptr.clone();
+        let mut upper_idx = vec![0usize; row_idx.len()];
+        // Columns in ascending order: each row's list comes out sorted.
+        for col in 0..self.dim {
+            for &row in &row_idx[col_ptr[col]..col_ptr[col + 1]] {
+                upper_idx[filled[row]] = col;
+                filled[row] += 1;
+            }
+        }
+        SymbolicSparseColMat::new_checked(self.dim, self.dim, upper_ptr, None, upper_idx)
     }
 
     /// Numeric Cholesky factorization of the matrix `values` with a prior analysis.
@@ -187,9 +309,7 @@ impl SymmetricPattern {
         let matrix = SparseColMatRef::new(self.symbolic.as_ref(), values);
         let mut factor = vec![0.0; symbolic.len_val()];
         let mut scratch = MemBuffer::try_new(
-            symbolic
-                .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
-                .or(symbolic.solve_in_place_scratch::<f64>(SOLVE_COLUMNS, Par::Seq)),
+            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
         )
         .map_err(|_| SparseError::Factorization("out of memory".into()))?;
         match symbolic.factorize_numeric_llt::<f64>(
@@ -202,9 +322,9 @@ impl SymmetricPattern {
             Default::default(),
         ) {
             Ok(_) => Ok(Cholesky {
-                symbolic: Arc::clone(symbolic),
+                layout: Arc::clone(&analysis.layout),
+                work: RefCell::new(Vec::new()),
                 factor,
-                scratch: RefCell::new(scratch),
                 dim: self.dim,
             }),
             // The only failure of a numeric Cholesky: a pivot that is not positive.
@@ -213,7 +333,114 @@ impl SymmetricPattern {
     }
 }
 
-/// Right-hand sides solved together at most (the scratch space is sized for them).
+/// A symmetric matrix `S (x) I_c` on node-ordered dofs (`c` components per node, dof
+/// `c * node + d`) restricted to the free dofs: the consistent mass of elements that
+/// interpolate every displacement component with the same shape functions. Only the
+/// scalar node matrix `S` is stored (full rows), so a product reads a ninth of what the
+/// dof-level matrix would (for three components) and needs no scattered writes.
+#[derive(Clone, Debug)]
+pub struct NodalMatrix {
+    components: usize,
+    row_ptr: Vec<usize>,
+    columns: Vec<usize>,
+    values: Vec<f64>,
+    /// Free index of every dof (`None` for a constrained one).
+    free: Vec<Option<usize>>,
+    /// Dof-level copy of the vector being multiplied (constrained dofs zero).
+    expanded: RefCell<Vec<f64>>,
+}
+
+impl NodalMatrix {
+    /// Assembles `S` from the scalar element matrices: element `e` has the nodes
+    /// `element_nodes(e)` and the row-major matrix `element_matrix(e)`.
+    pub fn new(
+        nodes: usize,
+        components: usize,
+        elements: usize,
+        element_nodes: impl Fn(usize) -> Vec<usize>,
+        element_matrix: impl Fn(usize) -> Vec<f64>,
+        free: &[Option<usize>],
+    ) -> Self {
+        assert!(
+            (1..=8).contains(&components),
+            "a node carries 1 to 8 components"
+        );
+        let mut triplets: Vec<(usize, usize, f64)> = Vec::new();
+        for e in 0..elements {
+            let element = element_nodes(e);
+            let matrix = element_matrix(e);
+            let local = element.len();
+            for (i, &a) in element.iter().enumerate() {
+                for (j, &b) in element.iter().enumerate() {
+                    triplets.push((a, b, matrix[i * local + j]));
+                }
+            }
+        }
+        triplets.sort_unstable_by_key(|&(a, b, _)| (a, b));
+        let mut row_ptr = vec![0; nodes + 1];
+        let mut columns = Vec::with_capacity(triplets.len());
+        let mut values: Vec<f64> = Vec::with_capacity(triplets.len());
+        let mut last = None;
+        for (a, b, v) in triplets {
+            if last == Some((a, b)) {
+                *values.last_mut().expect("an entry was pushed") += v;
+            } else {
+                columns.push(b);
+                values.push(v);
+                row_ptr[a + 1] += 1;
+                last = Some((a, b));
+            }
+        }
+        for a in 0..nodes {
+            row_ptr[a + 1] += row_ptr[a];
+        }
+        Self {
+            components,
+            row_ptr,
+            columns,
+            values,
+            free: free.to_vec(),
+            expanded: RefCell::new(vec![0.0; free.len()]),
+        }
+    }
+
+    /// `y = scale * A x` over the free dofs.
+    pub fn multiply(&self, scale: f64, x: &[f64], y: &mut [f64]) {
+        let mut expanded = self.expanded.borrow_mut();
+        for (slot, free) in expanded.iter_mut().zip(&self.free) {
+            *slot = free.map_or(0.0, |i| x[i]);
+        }
+        match self.components {
+            1 => self.multiply_expanded::<1>(scale, &expanded, y),
+            2 => self.multiply_expanded::<2>(scale, &expanded, y),
+            3 => self.multiply_expanded::<3>(scale, &expanded, y),
+            _ => self.multiply_expanded::<8>(scale, &expanded, y),
+        }
+    }
+
+    /// The product with the dof-level vector `x` for `C` components per node (the
+    /// components beyond the matrix's own are left out when `C` is larger).
+    fn multiply_expanded<const C: usize>(&self, scale: f64, x: &[f64], y: &mut [f64]) {
+        let c = self.components;
+        for node in 0..self.row_ptr.len() - 1 {
+            let mut sums = [0.0; C];
+            let range = self.row_ptr[node]..self.row_ptr[node + 1];
+            for (&v, &column) in self.values[range.clone()].iter().zip(&self.columns[range]) {
+                let start = c * column;
+                for (d, sum) in sums.iter_mut().enumerate().take(c) {
+                    *sum += v * x[start + d];
+                }
+            }
+            for (d, sum) in sums.iter().enumerate().take(c) {
+                if let Some(i) = self.free[c * node + d] {
+                    y[i] = scale * sum;
+                }
+            }
+        }
+    }
+}
+
+/// Right-hand sides solved together at most (the workspace grows with them).
 const SOLVE_COLUMNS: usize = 8;
 
 /// The symbolic part of a sparse Cholesky factorization, shared by every matrix with the
@@ -221,6 +448,167 @@ const SOLVE_COLUMNS: usize = 8;
 #[derive(Clone, Debug)]
 pub struct CholeskyAnalysis {
     symbolic: Arc<SymbolicCholesky<usize>>,
+    layout: Arc<SupernodalLayout>,
+}
+
+/// Where each supernode of a supernodal factor keeps its columns and rows: supernode s
+/// owns the columns `start..start + columns` and stores a dense column-major block of
+/// `columns + rows.len()` rows (its diagonal block, then the rows `rows` below it).
+#[derive(Debug)]
+struct SupernodalLayout {
+    supernodes: Vec<Supernode>,
+    /// Row indices below the diagonal blocks, supernode after supernode.
+    rows: Vec<usize>,
+    /// The fill-reducing permutation, if the analysis made one: position i of the
+    /// permuted system holds unknown `forward[i]`, and unknown j sits at `inverse[j]`.
+    permutation: Option<(Vec<usize>, Vec<usize>)>,
+    /// The largest number of rows below a diagonal block.
+    widest: usize,
+}
+
+#[derive(Debug)]
+struct Supernode {
+    start: usize,
+    columns: usize,
+    rows: std::ops::Range<usize>,
+    values: usize,
+}
+
+impl SupernodalLayout {
+    fn of(symbolic: &SymbolicCholesky<usize>) -> Result<Self, SparseError> {
+        let supernodal = match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(supernodal) => supernodal,
+            // Only an empty matrix has no supernodes.
+            SymbolicCholeskyRaw::Simplicial(_) if symbolic.nrows() == 0 => {
+                return Ok(Self {
+                    supernodes: Vec::new(),
+                    rows: Vec::new(),
+                    permutation: None,
+                    widest: 0,
+                });
+            }
+            SymbolicCholeskyRaw::Simplicial(_) => {
+                return Err(SparseError::Factorization(
+                    "the symbolic analysis did not give a supernodal structure".into(),
+                ));
+            }
+        };
+        let mut supernodes = Vec::with_capacity(supernodal.n_supernodes());
+        let mut rows = Vec::new();
+        let mut widest = 0;
+        for s in 0..supernodal.n_supernodes() {
+            let node = supernodal.supernode(s);
+            let pattern = node.pattern();
+            let first = rows.len();
+            rows.extend_from_slice(pattern);
+            widest = widest.max(pattern.len());
+            supernodes.push(Supernode {
+                start: node.start(),
+                columns: supernodal.supernode_end()[s] - supernodal.supernode_begin()[s],
+                rows: first..rows.len(),
+                values: supernodal.col_ptr_for_val()[s],
+            });
+        }
+        let permutation = symbolic.perm().map(|perm| {
+            let (forward, inverse) = perm.arrays();
+            (forward.to_vec(), inverse.to_vec())
+        });
+        Ok(Self {
+            supernodes,
+            rows,
+            permutation,
+            widest,
+        })
+    }
+
+    /// Solves `L L^T X = B` in place for the columns of `x` (column-major, `n` rows each);
+    /// `work` holds at least `n + widest` values per column.
+    fn solve(&self, factor: &[f64], x: &mut [f64], work: &mut [f64]) {
+        let n = self.inverse_len();
+        let columns = x.len() / n;
+        let (permuted, below) = work.split_at_mut(n * columns);
+        match &self.permutation {
+            Some((forward, inverse)) => {
+                for (y, b) in permuted.chunks_exact_mut(n).zip(x.chunks_exact(n)) {
+                    for (yi, &from) in y.iter_mut().zip(forward) {
+                        *yi = b[from];
+                    }
+                }
+                self.substitute(factor, permuted, n, below);
+                for (b, y) in x.chunks_exact_mut(n).zip(permuted.chunks_exact(n)) {
+                    for (bi, &at) in b.iter_mut().zip(inverse) {
+                        *bi = y[at];
+                    }
+                }
+            }
+            None => self.substitute(factor, x, n, below),
+        }
+    }
+
+    fn inverse_len(&self) -> usize {
+        self.supernodes
+            .last()
+            .map_or(0, |node| node.start + node.columns)
+    }
+
+    /// Forward and back substitution with the factor in the permuted numbering, in place,
+    /// for every column of `y` (`n` rows each) supernode by supernode, so each block of
+    /// the factor is read from memory once for all columns; `below` is workspace of at
+    /// least `widest` values.
+    fn substitute(&self, factor: &[f64], y: &mut [f64], n: usize, below: &mut [f64]) {
+        // Forward: L Z = Y.
+        for node in &self.supernodes {
+            let (c, rows) = (node.columns, &self.rows[node.rows.clone()]);
+            let height = c + rows.len();
+            let block = &factor[node.values..node.values + height * c];
+            let offset = node.start + c;
+            let sums = &mut below[..rows.len()];
+            for column in y.chunks_exact_mut(n) {
+                let (head, tail) = column.split_at_mut(offset);
+                let top = &mut head[node.start..];
+                for j in 0..c {
+                    let diagonal_block = &block[j * height..j * height + c];
+                    top[j] /= diagonal_block[j];
+                    super::axpy(-top[j], &diagonal_block[j + 1..], &mut top[j + 1..]);
+                }
+                sums.fill(0.0);
+                for (j, value) in top.iter().enumerate() {
+                    super::axpy(*value, &block[j * height + c..(j + 1) * height], sums);
+                }
+                for (&row, sum) in rows.iter().zip(sums.iter()) {
+                    tail[row - offset] -= sum;
+                }
+            }
+        }
+        // Backward: L^T X = Z.
+        for node in self.supernodes.iter().rev() {
+            let (c, rows) = (node.columns, &self.rows[node.rows.clone()]);
+            let height = c + rows.len();
+            let block = &factor[node.values..node.values + height * c];
+            let offset = node.start + c;
+            let gathered = &mut below[..rows.len()];
+            for column in y.chunks_exact_mut(n) {
+                let (head, tail) = column.split_at_mut(offset);
+                let top = &mut head[node.start..];
+                for (g, &row) in gathered.iter_mut().zip(rows) {
+                    *g = tail[row - offset];
+                }
+                for (j, value) in top.iter_mut().enumerate() {
+                    *value -= super::dot(&block[j * height + c..(j + 1) * height], gathered);
+                }
+                for j in (0..c).rev() {
+                    let diagonal_block = &block[j * height..j * height + c];
+                    // Short (fewer than c terms): a plain sum.
+                    let above: f64 = diagonal_block[j + 1..]
+                        .iter()
+                        .zip(&top[j + 1..])
+                        .map(|(l, t)| l * t)
+                        .sum();
+                    top[j] = (top[j] - above) / diagonal_block[j];
+                }
+            }
+        }
+    }
 }
 
 impl CholeskyAnalysis {
@@ -232,24 +620,33 @@ impl CholeskyAnalysis {
 
 /// A sparse Cholesky factorization `A = L L^T`.
 pub struct Cholesky {
-    symbolic: Arc<SymbolicCholesky<usize>>,
+    layout: Arc<SupernodalLayout>,
+    /// Workspace of the solves (grown to the widest call).
+    work: RefCell<Vec<f64>>,
     factor: Vec<f64>,
-    scratch: RefCell<MemBuffer>,
     dim: usize,
 }
 
 impl Cholesky {
+    /// Number of unknowns.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
     /// Solves `A X = B` in place for the columns of `rhs` (column-major, `dim` rows).
     pub fn solve_in_place(&self, rhs: &mut [f64]) {
-        let columns = rhs.len() / self.dim;
-        let llt = LltRef::new(&self.symbolic, &self.factor);
-        let mut scratch = self.scratch.borrow_mut();
-        for chunk in rhs.chunks_mut(SOLVE_COLUMNS * self.dim) {
-            let width = chunk.len() / self.dim;
-            let view = MatMut::from_column_major_slice_mut(chunk, self.dim, width);
-            llt.solve_in_place_with_conj(Conj::No, view, Par::Seq, MemStack::new(&mut scratch));
+        if self.dim == 0 {
+            return;
         }
-        debug_assert_eq!(columns * self.dim, rhs.len());
+        debug_assert_eq!(rhs.len() % self.dim, 0);
+        let mut work = self.work.borrow_mut();
+        for chunk in rhs.chunks_mut(SOLVE_COLUMNS * self.dim) {
+            let needed = chunk.len() + self.layout.widest;
+            if work.len() < needed {
+                work.resize(needed, 0.0);
+            }
+            self.layout.solve(&self.factor, chunk, &mut work);
+        }
     }
 }
 
@@ -293,6 +690,185 @@ mod tests {
         factor.solve_in_place(&mut b);
         for i in 0..n {
             assert!((b[i] - x[i]).abs() < 1e-9, "{i}: {} vs {}", b[i], x[i]);
+        }
+    }
+
+    /// A rectangle meshed with 6-node triangles, with `components` dofs per node, the
+    /// nodes on its left edge held (every component) and one more dof held.
+    fn plate(components: usize) -> (crate::mesh::Mesh, Vec<Option<usize>>) {
+        let outline = crate::geometry::Outline::parse("0 0\n0.1 0\n0.1 0.04\n0 0.04\n").unwrap();
+        let mesh = crate::mesh::mesh_outline(
+            &outline,
+            &crate::mesh::MeshOptions {
+                max_element_size: 0.01,
+                min_angle_deg: 25.0,
+            },
+        )
+        .unwrap();
+        let mut free = Vec::new();
+        let mut next = 0;
+        for (i, node) in mesh.nodes.iter().enumerate() {
+            for d in 0..components {
+                if node[0] < 1e-9 || (i == 7 && d == 0) {
+                    free.push(None);
+                } else {
+                    free.push(Some(next));
+                    next += 1;
+                }
+            }
+        }
+        (mesh, free)
+    }
+
+    /// Symmetric positive definite scalar element matrices: a graph Laplacian of the
+    /// element's nodes weighted by position, plus a positive diagonal.
+    fn scalar_element(mesh: &crate::mesh::Mesh, e: usize) -> Vec<f64> {
+        let nodes = &mesh.elements[e];
+        let mut m = vec![0.0; 36];
+        for i in 0..6 {
+            for j in 0..6 {
+                let w = 1.0 + mesh.nodes[nodes[i]][0] + 2.0 * mesh.nodes[nodes[j]][1];
+                let coupling = if i == j { 0.0 } else { -0.1 * w.min(1.1) };
+                m[i * 6 + j] += coupling;
+                m[i * 6 + i] -= coupling;
+            }
+            m[i * 6 + i] += 0.5 + 0.1 * i as f64;
+        }
+        // Symmetrise (the weights above are not).
+        for i in 0..6 {
+            for j in 0..i {
+                let mean = 0.5 * (m[i * 6 + j] + m[j * 6 + i]);
+                m[i * 6 + j] = mean;
+                m[j * 6 + i] = mean;
+            }
+        }
+        m
+    }
+
+    /// The dof-level element matrix `S_e (x) I_c`.
+    fn expanded_element(scalar: &[f64], components: usize) -> Vec<f64> {
+        let local = 6 * components;
+        let mut m = vec![0.0; local * local];
+        for a in 0..6 {
+            for b in 0..6 {
+                for d in 0..components {
+                    m[(components * a + d) * local + components * b + d] = scalar[a * 6 + b];
+                }
+            }
+        }
+        m
+    }
+
+    fn assembled(
+        mesh: &crate::mesh::Mesh,
+        components: usize,
+        free: &[Option<usize>],
+    ) -> (SymmetricPattern, Vec<f64>) {
+        let element_dofs = |e: usize| -> Vec<usize> {
+            mesh.elements[e]
+                .iter()
+                .flat_map(|&node| (0..components).map(move |d| components * node + d))
+                .collect()
+        };
+        let pattern =
+            SymmetricPattern::new(mesh.elements.len(), 6 * components, element_dofs, free).unwrap();
+        let mut values = pattern.zeros();
+        for e in 0..mesh.elements.len() {
+            let matrix = expanded_element(&scalar_element(mesh, e), components);
+            pattern.add_element(&mut values, e, &matrix);
+        }
+        (pattern, values)
+    }
+
+    #[test]
+    fn the_nodal_matrix_equals_the_dof_level_one() {
+        for components in [1, 2, 3] {
+            let (mesh, free) = plate(components);
+            let (pattern, values) = assembled(&mesh, components, &free);
+            let nodal = NodalMatrix::new(
+                mesh.nodes.len(),
+                components,
+                mesh.elements.len(),
+                |e| mesh.elements[e].to_vec(),
+                |e| scalar_element(&mesh, e),
+                &free,
+            );
+            let n = pattern.dim();
+            let x: Vec<f64> = (0..n).map(|i| (0.3 * i as f64).cos()).collect();
+            let mut expected = vec![0.0; n];
+            pattern.multiply(&values, &x, &mut expected);
+            let mut ours = vec![0.0; n];
+            nodal.multiply(2.5, &x, &mut ours);
+            for (a, b) in ours.iter().zip(&expected) {
+                assert!(
+                    (a - 2.5 * b).abs() < 1e-12 * (1.0 + b.abs()),
+                    "{a} vs {}",
+                    2.5 * b
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn solves_in_a_given_fill_reducing_order_match_the_amd_ones() {
+        let components = 3;
+        let (mesh, free) = plate(components);
+        let (pattern, values) = assembled(&mesh, components, &free);
+        let mut ordered_free = free.clone();
+        order_free_dofs(
+            mesh.nodes.len(),
+            components,
+            &mesh.elements,
+            &mut ordered_free,
+        )
+        .unwrap();
+        let (ordered, ordered_values) = assembled(&mesh, components, &ordered_free);
+        let amd = pattern
+            .factorize(&pattern.analyse().unwrap(), &values)
+            .unwrap();
+        let analysis = ordered.analyse_in_given_order().unwrap();
+        let given = ordered.factorize(&analysis, &ordered_values).unwrap();
+        // The given order fills no more than AMD on the dof graph, within a margin.
+        let amd_fill = pattern.analyse().unwrap().factor_nonzeros();
+        assert!(
+            analysis.factor_nonzeros() as f64 <= 1.2 * amd_fill as f64,
+            "{} vs {amd_fill}",
+            analysis.factor_nonzeros()
+        );
+        // Three right-hand sides at once, in both numberings, against the products.
+        let n = pattern.dim();
+        let columns = 3;
+        let rhs: Vec<f64> = (0..n * columns).map(|i| (0.17 * i as f64).sin()).collect();
+        let mut x = rhs.clone();
+        amd.solve_in_place(&mut x);
+        let mut ordered_rhs = vec![0.0; n * columns];
+        for (old, new) in free.iter().zip(&ordered_free) {
+            if let (Some(old), Some(new)) = (old, new) {
+                for c in 0..columns {
+                    ordered_rhs[c * n + new] = rhs[c * n + old];
+                }
+            }
+        }
+        let mut y = ordered_rhs.clone();
+        given.solve_in_place(&mut y);
+        for c in 0..columns {
+            let mut product = vec![0.0; n];
+            pattern.multiply(&values, &x[c * n..(c + 1) * n], &mut product);
+            for (p, b) in product.iter().zip(&rhs[c * n..(c + 1) * n]) {
+                assert!((p - b).abs() < 1e-10, "column {c}: {p} vs {b}");
+            }
+            for (old, new) in free.iter().zip(&ordered_free) {
+                if let (Some(old), Some(new)) = (old, new) {
+                    let (a, b) = (x[c * n + old], y[c * n + new]);
+                    assert!((a - b).abs() < 1e-10 * (1.0 + a.abs()), "{a} vs {b}");
+                }
+            }
+        }
+        // One column alone gives the same as the first of three.
+        let mut single = ordered_rhs[..n].to_vec();
+        given.solve_in_place(&mut single);
+        for (a, b) in single.iter().zip(&y[..n]) {
+            assert!((a - b).abs() < 1e-12 * (1.0 + a.abs()));
         }
     }
 

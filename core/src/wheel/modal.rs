@@ -14,8 +14,12 @@
 
 use crate::axisymmetric::{Material, element_parts};
 use crate::mesh::{Mesh, MeshError, MeshOptions, mesh_outline};
-use crate::numerics::lanczos::{Lanczos, LanczosError, LanczosOptions, SparsePencil};
-use crate::numerics::sparse::{Cholesky, CholeskyAnalysis, SparseError, SymmetricPattern};
+use crate::numerics::lanczos::{
+    Lanczos, LanczosError, LanczosOptions, RitzEstimates, ShiftedPencil,
+};
+use crate::numerics::sparse::{
+    Cholesky, CholeskyAnalysis, NodalMatrix, SparseError, SymmetricPattern, order_free_dofs,
+};
 use crate::wheel::section::WheelSection;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -379,6 +383,9 @@ pub struct WheelModel {
     /// Global K0, K1, K2 and M without the circumferential factor.
     k_parts: [Vec<f64>; 3],
     mass: Vec<f64>,
+    /// The same mass as the scalar node matrix (one copy per displacement component), for
+    /// the products of the eigen-solver.
+    nodal_mass: NodalMatrix,
     pub ring_probes: [BoundaryProbe; 6],
     pub contact_probe: BoundaryProbe,
     /// Inner-face probes from the bore to the inner tyre radius, for nodal circles.
@@ -419,12 +426,50 @@ pub struct Factorizations {
     solvers: Vec<Option<HarmonicSolver>>,
 }
 
+/// Relative Ritz residual of the estimates that decide which modes lie below the cut.
+const ESTIMATE_TOLERANCE: f64 = 1e-3;
+
 /// A factorized harmonic and its resumable Lanczos run.
 struct HarmonicSolver {
     harmonic: u32,
     factor: Cholesky,
-    mass: Vec<f64>,
+    /// The circumferential factor c_n of the harmonic's mass.
+    mass_scale: f64,
     lanczos: Lanczos,
+}
+
+impl HarmonicSolver {
+    /// The pencil and the Lanczos run, borrowed together.
+    fn parts<'a>(&'a mut self, mass: &'a NodalMatrix) -> (HarmonicPencil<'a>, &'a mut Lanczos) {
+        (
+            HarmonicPencil {
+                factor: &self.factor,
+                mass,
+                mass_scale: self.mass_scale,
+            },
+            &mut self.lanczos,
+        )
+    }
+}
+
+/// The shifted pencil of one harmonic: solves with its factorization, products with the
+/// nodal mass.
+struct HarmonicPencil<'a> {
+    factor: &'a Cholesky,
+    mass: &'a NodalMatrix,
+    mass_scale: f64,
+}
+
+impl ShiftedPencil for HarmonicPencil<'_> {
+    fn dim(&self) -> usize {
+        self.factor.dim()
+    }
+    fn solve(&self, x: &mut [f64]) {
+        self.factor.solve_in_place(x);
+    }
+    fn mass(&self, x: &[f64], y: &mut [f64]) {
+        self.mass.multiply(self.mass_scale, x, y);
+    }
 }
 
 /// Shift [rad^2/s^2] of a model that may have rigid-body modes (unclamped, or other
@@ -487,6 +532,9 @@ impl WheelModel {
                 }
             }
         }
+        // Free dofs numbered in a fill-reducing order, so the factorizations and solves
+        // of every harmonic work on the matrices as assembled.
+        order_free_dofs(mesh.nodes.len(), 3, &mesh.elements, &mut free)?;
         let element_dofs = |e: usize| -> Vec<usize> {
             mesh.elements[e]
                 .iter()
@@ -496,17 +544,31 @@ impl WheelModel {
         let pattern = SymmetricPattern::new(mesh.elements.len(), 18, element_dofs, &free)?;
         let mut k_parts = [pattern.zeros(), pattern.zeros(), pattern.zeros()];
         let mut mass = pattern.zeros();
+        let mut scalar_masses = Vec::with_capacity(mesh.elements.len());
         for e in 0..mesh.elements.len() {
             let parts = element_parts(&mesh, e, material);
-            let flat = |m: &[[f64; 18]; 18]| -> Vec<f64> { m.iter().flatten().copied().collect() };
-            pattern.add_element(&mut k_parts[0], e, &flat(&parts.k0));
-            pattern.add_element(&mut k_parts[1], e, &flat(&parts.k1));
-            pattern.add_element(&mut k_parts[2], e, &flat(&parts.k2));
-            pattern.add_element(&mut mass, e, &flat(&parts.m));
+            pattern.add_element(&mut k_parts[0], e, parts.k0.as_flattened());
+            pattern.add_element(&mut k_parts[1], e, parts.k1.as_flattened());
+            pattern.add_element(&mut k_parts[2], e, parts.k2.as_flattened());
+            pattern.add_element(&mut mass, e, parts.m.as_flattened());
+            // The radial component's block: the same for the other two.
+            scalar_masses.push(
+                (0..36)
+                    .map(|k| parts.m[3 * (k / 6)][3 * (k % 6)])
+                    .collect::<Vec<f64>>(),
+            );
         }
+        let nodal_mass = NodalMatrix::new(
+            mesh.nodes.len(),
+            3,
+            mesh.elements.len(),
+            |e| mesh.elements[e].to_vec(),
+            |e| scalar_masses[e].clone(),
+            &free,
+        );
         timings.assembly = start.elapsed();
         let start = Instant::now();
-        let analysis = pattern.analyse()?;
+        let analysis = pattern.analyse_in_given_order()?;
         timings.factorization = start.elapsed();
         let start = Instant::now();
         let edges = mesh.boundary_edges();
@@ -544,6 +606,7 @@ impl WheelModel {
             analysis,
             k_parts,
             mass,
+            nodal_mass,
             ring_probes,
             contact_probe,
             face_probes,
@@ -573,11 +636,10 @@ impl WheelModel {
         let start = Instant::now();
         let n = f64::from(harmonic);
         let c = crate::axisymmetric::circumferential_factor(harmonic);
-        let mass: Vec<f64> = self.mass.iter().map(|m| c * m).collect();
-        let shifted: Vec<f64> = (0..mass.len())
+        let shifted: Vec<f64> = (0..self.mass.len())
             .map(|p| {
-                c * (self.k_parts[0][p] + n * self.k_parts[1][p] + n * n * self.k_parts[2][p])
-                    - self.shift * mass[p]
+                c * (self.k_parts[0][p] + n * self.k_parts[1][p] + n * n * self.k_parts[2][p]
+                    - self.shift * self.mass[p])
             })
             .collect();
         let factor = self.pattern.factorize(&self.analysis, &shifted)?;
@@ -585,7 +647,7 @@ impl WheelModel {
             HarmonicSolver {
                 harmonic,
                 factor,
-                mass,
+                mass_scale: c,
                 lanczos: Lanczos::new(self.shift, LanczosOptions::default()),
             },
             start.elapsed(),
@@ -600,18 +662,13 @@ impl WheelModel {
         count: usize,
     ) -> Result<(HarmonicModes, Duration, usize), ModalError> {
         let start = Instant::now();
-        let before = solver.lanczos.steps();
-        let pencil = SparsePencil {
-            factor: &solver.factor,
-            pattern: &self.pattern,
-            mass: &solver.mass,
-        };
         let harmonic = solver.harmonic;
-        let count = count.min(self.dofs());
-        let pairs = solver
-            .lanczos
-            .smallest(&pencil, count)
+        let (pencil, lanczos) = solver.parts(&self.nodal_mass);
+        let before = lanczos.steps();
+        let pairs = lanczos
+            .smallest(&pencil, count.min(self.dofs()))
             .map_err(|source| ModalError::Eigen { harmonic, source })?;
+        let steps = lanczos.steps() - before;
         let total = self.free.len();
         let shapes = pairs
             .vectors
@@ -633,8 +690,25 @@ impl WheelModel {
                 shapes,
             },
             start.elapsed(),
-            solver.lanczos.steps() - before,
+            steps,
         ))
+    }
+
+    /// Loose estimates of the lowest `count` eigenvalues of a factorized harmonic (fewer
+    /// if the problem is smaller), continuing its Lanczos run; with the time and steps.
+    fn estimate(
+        &self,
+        solver: &mut HarmonicSolver,
+        count: usize,
+    ) -> Result<(RitzEstimates, Duration, usize), ModalError> {
+        let start = Instant::now();
+        let harmonic = solver.harmonic;
+        let (pencil, lanczos) = solver.parts(&self.nodal_mass);
+        let before = lanczos.steps();
+        let estimates = lanczos
+            .estimates(&pencil, count.min(self.dofs()), ESTIMATE_TOLERANCE)
+            .map_err(|source| ModalError::Eigen { harmonic, source })?;
+        Ok((estimates, start.elapsed(), lanczos.steps() - before))
     }
 
     /// The lowest `count` modes of one harmonic, with the time spent factorizing and in
@@ -655,49 +729,67 @@ impl WheelModel {
     }
 
     /// As [`Self::solve`], also returning the factorized harmonics for static solves.
+    ///
+    /// Which modes are wanted depends on all harmonics together (the lowest N_m of the
+    /// wheel), so the work goes in three passes over the factorized harmonics, each
+    /// continuing the same Lanczos runs: loose estimates (Ritz residual 1e-3) of the two
+    /// lowest eigenvalues of every harmonic; more loose estimates wherever the highest
+    /// one may still lie below the cut they imply (the N_m-th estimate, never below the
+    /// true cut since Ritz values bound their eigenvalues from above); then the modes
+    /// that may lie below the cut, converged to the full tolerance.
     pub fn solve_keeping_factors(&self) -> Result<(ModalSolution, Factorizations), ModalError> {
         let mut timings = self.timings;
         let mut solves = 0;
         let harmonics = self.options.max_harmonic + 1;
-        let mut found: Vec<HarmonicModes> = Vec::with_capacity(harmonics as usize);
-        let mut requested: Vec<usize> = vec![0; harmonics as usize];
         let weight = |n: u32| if n == 0 { 1 } else { 2 };
-        // First pass: a few modes per harmonic; then extend the harmonics whose highest
-        // computed mode is still below the cut.
-        // Two per harmonic already give 2 + 4 N modes (counting pairs twice), enough for
-        // a first estimate of the cut; the resumable Lanczos runs then grow by two.
+        // Two per harmonic already give 2 + 4 N estimates (counting pairs twice), enough
+        // for a first estimate of the cut.
         let initial = 2;
         let mut solvers = Vec::with_capacity(harmonics as usize);
+        let mut estimates = Vec::with_capacity(harmonics as usize);
         for n in 0..harmonics {
-            requested[n as usize] = initial;
             let (mut solver, f) = self.harmonic_solver(n)?;
-            let (modes, e, steps) = self.extract(&mut solver, initial)?;
+            let (estimate, e, steps) = self.estimate(&mut solver, initial)?;
             timings.factorization += f;
             timings.eigensolve += e;
             solves += steps;
-            found.push(modes);
+            estimates.push(estimate);
             solvers.push(solver);
         }
+        let estimated_cut = |estimates: &[RitzEstimates]| {
+            let upper: Vec<(u32, Vec<f64>)> = (0..harmonics)
+                .map(|n| (n, estimates[n as usize].upper.clone()))
+                .collect();
+            self.cut_of(&upper, &weight)
+        };
+        // Sweeps over the harmonics: one more estimate wherever the highest may still lie
+        // below the cut (which only falls as estimates are added), until a sweep adds none.
         loop {
-            let cut = self.cut_eigenvalue(&found, &weight);
+            let cut = estimated_cut(&estimates);
             let mut widened = false;
-            for n in 0..harmonics {
-                let h = &found[n as usize];
-                let exhausted = h.eigenvalues.len() < requested[n as usize];
-                let highest = h.eigenvalues.last().copied().unwrap_or(f64::INFINITY);
-                if !exhausted && highest <= cut {
-                    let more = requested[n as usize] + 2;
-                    requested[n as usize] = more;
-                    let (modes, e, steps) = self.extract(&mut solvers[n as usize], more)?;
+            for n in 0..harmonics as usize {
+                let known = estimates[n].upper.len();
+                let may_have_more = estimates[n].lower.last().is_none_or(|&l| l <= cut);
+                if known < self.dofs() && may_have_more {
+                    let (estimate, e, steps) = self.estimate(&mut solvers[n], known + 1)?;
                     timings.eigensolve += e;
                     solves += steps;
-                    found[n as usize] = modes;
+                    estimates[n] = estimate;
                     widened = true;
                 }
             }
             if !widened {
                 break;
             }
+        }
+        let cut = estimated_cut(&estimates);
+        let mut found: Vec<HarmonicModes> = Vec::with_capacity(harmonics as usize);
+        for (solver, estimate) in solvers.iter_mut().zip(&estimates) {
+            let wanted = estimate.lower.iter().filter(|&&l| l <= cut).count();
+            let (modes, e, steps) = self.extract(solver, wanted)?;
+            timings.eigensolve += e;
+            solves += steps;
+            found.push(modes);
         }
         let start = Instant::now();
         let cut = self.cut_eigenvalue(&found, &weight);
@@ -792,8 +884,8 @@ impl WheelModel {
         for _ in 0..iterations {
             let mut next = f.clone();
             for c in 0..columns {
-                self.pattern
-                    .multiply(&solver.mass, &u[c * dim..(c + 1) * dim], &mut mu);
+                self.nodal_mass
+                    .multiply(solver.mass_scale, &u[c * dim..(c + 1) * dim], &mut mu);
                 for (x, m) in next[c * dim..(c + 1) * dim].iter_mut().zip(&mu) {
                     *x -= self.shift * m;
                 }
@@ -850,12 +942,22 @@ impl WheelModel {
 
     /// The eigenvalue up to which modes are wanted, from what has been found so far.
     fn cut_eigenvalue(&self, found: &[HarmonicModes], weight: &impl Fn(u32) -> usize) -> f64 {
+        let values: Vec<(u32, Vec<f64>)> = found
+            .iter()
+            .map(|h| (h.harmonic, h.eigenvalues.clone()))
+            .collect();
+        self.cut_of(&values, weight)
+    }
+
+    /// The cut implied by eigenvalues (or estimates) per harmonic: the frequency limit, or
+    /// the value at which the weighted count reaches N_m (infinite if it does not).
+    fn cut_of(&self, values: &[(u32, Vec<f64>)], weight: &impl Fn(u32) -> usize) -> f64 {
         match self.options.modes {
             ModeSelection::Below { frequency_hz } => (2.0 * PI * frequency_hz).powi(2),
             ModeSelection::Lowest { count } => {
-                let mut all: Vec<(f64, usize)> = found
+                let mut all: Vec<(f64, usize)> = values
                     .iter()
-                    .flat_map(|h| h.eigenvalues.iter().map(move |&l| (l, weight(h.harmonic))))
+                    .flat_map(|(n, v)| v.iter().map(move |&l| (l, weight(*n))))
                     .collect();
                 all.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let mut total = 0;
@@ -996,6 +1098,46 @@ mod tests {
                     dense[i]
                 );
             }
+        }
+    }
+
+    #[test]
+    fn the_selected_modes_are_the_lowest_of_the_whole_dense_spectrum() {
+        // The estimate-and-widen passes must find exactly the lowest 30 (pairs counted
+        // twice) of all harmonics' dense spectra, each to the full tolerance.
+        let options = coarse(0.03, 12, ModeSelection::Lowest { count: 30 });
+        let model = WheelModel::new(&small_disc(), &Material::steel(), &options).unwrap();
+        let fixed: Vec<bool> = model.free.iter().map(Option::is_none).collect();
+        let mut all: Vec<(f64, u32)> = (0..=12)
+            .flat_map(|n| {
+                dense_frequencies(&model.mesh, &model.material, n, &fixed)
+                    .into_iter()
+                    .map(move |f| (f, n))
+            })
+            .collect();
+        all.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut expected = Vec::new();
+        let mut counted = 0;
+        for (f, n) in all {
+            if counted >= 30 {
+                break;
+            }
+            counted += if n == 0 { 1 } else { 2 };
+            expected.push((f, n));
+        }
+        let solution = model.solve().unwrap();
+        assert_eq!(solution.modes.len(), expected.len());
+        for (mode, (f, n)) in solution.modes.iter().zip(&expected) {
+            assert_eq!(
+                mode.nodal_diameters, *n,
+                "{} Hz vs dense {f} Hz",
+                mode.frequency_hz
+            );
+            assert!(
+                (mode.frequency_hz / f - 1.0).abs() < 1e-9,
+                "n = {n}: {} vs dense {f}",
+                mode.frequency_hz
+            );
         }
     }
 
