@@ -249,9 +249,15 @@ pub fn write_track_report(
 const WAVES_PER_BAND: usize = 12;
 
 /// The deformable model's waves at the one-third-octave band centres inside `grid`:
-/// wavenumber, decay rate per wave and the contact-point shape amplitudes.
+/// wavenumber, decay rate per wave and the contact-point shape amplitudes; and its
+/// section receptances (the beam's degree of freedom) beside the Timoshenko beam's.
 fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()> {
     use quietwheel_core::track::deformable::DeformableTrack;
+    use quietwheel_core::track::timoshenko::TimoshenkoTrack;
+    let beam = TimoshenkoTrack::new(config)?;
+    let mut section_csv = String::from(
+        "band_centre_hz,section_vertical_db,timoshenko_vertical_db,section_lateral_db,timoshenko_lateral_db\n",
+    );
     let (min, max) = (grid[0], grid[grid.len() - 1]);
     let outline = config.rail_section()?;
     let model = DeformableTrack::new(config, &outline, &config.deformable)?;
@@ -264,6 +270,16 @@ fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()
             continue;
         }
         let waves = model.solve(centre)?;
+        let section = model.section_receptance(centre)?;
+        let point = beam.receptance(centre);
+        let _ = writeln!(
+            section_csv,
+            "{centre:.2},{},{},{},{}",
+            db(section.vertical),
+            db(point.vertical),
+            db(section.lateral),
+            db(point.lateral),
+        );
         let mut order: Vec<usize> = (0..waves.wavenumbers.len()).collect();
         order.sort_by(|&a, &b| waves.decay_db_per_m(a).total_cmp(&waves.decay_db_per_m(b)));
         for (rank, &n) in order.iter().take(WAVES_PER_BAND).enumerate() {
@@ -281,6 +297,7 @@ fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()
         }
     }
     write_atomic(dir, "track_waves.csv", csv.as_bytes())?;
+    write_atomic(dir, "track_section_receptance.csv", section_csv.as_bytes())?;
     Ok(())
 }
 

@@ -29,7 +29,7 @@ use crate::numerics::lanczos::{
     Lanczos, LanczosError, LanczosOptions, ShiftedPencil, SparsePencil,
 };
 use crate::numerics::sparse::SparseError;
-use faer::linalg::solvers::Solve;
+use faer::linalg::solvers::{PartialPivLu, Solve};
 use faer::{Mat, c64};
 use nalgebra::{DMatrix, SymmetricEigen};
 use num_complex::Complex64;
@@ -177,6 +177,8 @@ struct ReducedSlice {
     pad: [Mat<f64>; 2],
     pad_distribution: [Vec<f64>; 2],
     contact: [Vec<f64>; 2],
+    /// The section loads of [`WaveSolution::section_receptance`], vertical and lateral.
+    section: [Vec<f64>; 2],
 }
 
 /// The deformable track, ready to be solved at any frequency.
@@ -207,6 +209,44 @@ pub struct WaveSolution {
     pub sleeper_shapes: [Vec<Complex64>; 2],
     /// Point and cross receptances at the contact (Eq. 2.70).
     pub receptance: RailReceptance,
+}
+
+/// The right-going waves at one frequency and the factorized force matrix of Eq. 2.69.
+struct Waves {
+    wavenumbers: Vec<Complex64>,
+    shapes: Mat<c64>,
+    force: PartialPivLu<c64>,
+    /// Sleeper displacement per pad-weighted rail displacement, vertical and lateral.
+    sleeper_gain: [c64; 2],
+}
+
+impl Waves {
+    /// Wave amplitudes for the two reduced load vectors `loads` (m x 2) and the 2 x 2
+    /// receptance read with the same vectors (response `loads[r]^T u` to force `loads[f]`).
+    fn response(&self, loads: &[Vec<f64>; 2]) -> (Mat<c64>, Vec<Vec<Complex64>>, RailReceptance) {
+        let m = self.shapes.nrows();
+        let load = Mat::<c64>::from_fn(m, 2, |i, d| c64::from(loads[d][i]));
+        let amplitude = self.force.solve(&load);
+        let projected: Vec<Vec<Complex64>> = loads
+            .iter()
+            .map(|g| {
+                (0..self.shapes.ncols())
+                    .map(|n| (0..m).map(|i| g[i] * self.shapes[(i, n)]).sum())
+                    .collect()
+            })
+            .collect();
+        let receptance_of = |out: usize, force: usize| -> Complex64 {
+            (0..self.shapes.ncols())
+                .map(|n| projected[out][n] * amplitude[(n, force)])
+                .sum()
+        };
+        let receptance = RailReceptance {
+            vertical: receptance_of(0, 0),
+            lateral: receptance_of(1, 1),
+            cross: receptance_of(0, 1),
+        };
+        (amplitude, projected, receptance)
+    }
 }
 
 impl WaveSolution {
@@ -339,6 +379,44 @@ impl DeformableTrack {
 
     /// The waves, receptances and amplitudes at `frequency_hz`.
     pub fn solve(&self, frequency_hz: f64) -> Result<WaveSolution, DeformableError> {
+        let waves = self.waves(frequency_hz)?;
+        let r = &self.reduced;
+        let (amplitude, contact_shapes, receptance) = waves.response(&r.contact);
+        let m = self.reduced_size();
+        let sleeper_shapes = [0, 1].map(|d| {
+            (0..m)
+                .map(|n| {
+                    let us: c64 = (0..r.in_plane)
+                        .map(|i| r.pad_distribution[d][i] * waves.shapes[(i, n)])
+                        .sum();
+                    waves.sleeper_gain[d] * us
+                })
+                .collect()
+        });
+        let amplitudes = [0, 1].map(|d| (0..m).map(|n| amplitude[(n, d)]).collect());
+        Ok(WaveSolution {
+            frequency_hz,
+            wavenumbers: waves.wavenumbers,
+            shapes: waves.shapes,
+            amplitudes,
+            contact_shapes: contact_shapes.try_into().expect("two directions"),
+            sleeper_shapes,
+            receptance,
+        })
+    }
+
+    /// The receptances of the section as a beam at `frequency_hz`: the force spread over
+    /// the section in proportion to its mass (a resultant through the centroid) and the
+    /// response read as the mass-weighted mean displacement, the degree of freedom of a
+    /// beam model. Free of the local indentation and of the roll about the foot that a
+    /// force on the head adds; for comparisons with the Timoshenko beam.
+    pub fn section_receptance(&self, frequency_hz: f64) -> Result<RailReceptance, DeformableError> {
+        let waves = self.waves(frequency_hz)?;
+        Ok(waves.response(&self.reduced.section).2)
+    }
+
+    /// The right-going waves of Eq. 2.53 at `frequency_hz` and the force matrix of Eq. 2.69.
+    fn waves(&self, frequency_hz: f64) -> Result<Waves, DeformableError> {
         let omega = 2.0 * PI * frequency_hz;
         let r = &self.reduced;
         let m = self.reduced_size();
@@ -445,47 +523,11 @@ impl DeformableTrack {
             + &d_lr * &shifted
             + &d_rl * (&mirrored_shifted * &transfer)
             + &d_rr * &shapes;
-        let force_lu = force.partial_piv_lu();
-        let load = Mat::<c64>::from_fn(m, 2, |i, d| c64::from(r.contact[d][i]));
-        let amplitude = force_lu.solve(&load);
-        let mut contact_shapes = [
-            vec![Complex64::new(0.0, 0.0); m],
-            vec![Complex64::new(0.0, 0.0); m],
-        ];
-        let mut sleeper_shapes = contact_shapes.clone();
-        for n in 0..m {
-            for d in 0..2 {
-                let (mut u, mut us) = (c64::new(0.0, 0.0), c64::new(0.0, 0.0));
-                for i in 0..mp {
-                    u += r.contact[d][i] * shapes[(i, n)];
-                    us += r.pad_distribution[d][i] * shapes[(i, n)];
-                }
-                contact_shapes[d][n] = u;
-                sleeper_shapes[d][n] = sleeper_gain[d] * us;
-            }
-        }
-        let response = |out: usize, force: usize| -> Complex64 {
-            (0..m)
-                .map(|n| contact_shapes[out][n] * amplitude[(n, force)])
-                .sum()
-        };
-        let receptance = RailReceptance {
-            vertical: response(0, 0),
-            lateral: response(1, 1),
-            cross: response(0, 1),
-        };
-        let amplitudes = [
-            (0..m).map(|n| amplitude[(n, 0)]).collect(),
-            (0..m).map(|n| amplitude[(n, 1)]).collect(),
-        ];
-        Ok(WaveSolution {
-            frequency_hz,
+        Ok(Waves {
             wavenumbers,
             shapes,
-            amplitudes,
-            contact_shapes,
-            sleeper_shapes,
-            receptance,
+            force: force.partial_piv_lu(),
+            sleeper_gain,
         })
     }
 
@@ -682,6 +724,10 @@ fn reduce(slice: &RailSlice, phi: &Mat<f64>) -> ReducedSlice {
             project_vector(&slice.contact_load(Direction::Vertical)),
             project_vector(&slice.contact_load(Direction::Lateral)),
         ],
+        section: [
+            project_vector(&slice.section_load(Direction::Vertical)),
+            project_vector(&slice.section_load(Direction::Lateral)),
+        ],
     }
 }
 
@@ -747,6 +793,33 @@ mod tests {
             worst = worst.max(diff.abs());
         }
         assert!(worst < 1.5, "largest difference {worst:.2} dB");
+    }
+
+    #[test]
+    fn section_receptances_agree_with_the_timoshenko_beam_away_from_the_lateral_resonance() {
+        // The beam's degree of freedom: a force spread over the section in proportion to
+        // its mass and the mass-weighted mean displacement (no head indentation, no roll
+        // from a head force). Vertical: within 1.1 dB from 50 Hz to 3 kHz, the pad
+        // resonance included. Lateral: the pad's force at the foot bottom, 76 mm below the
+        // centroid, still rolls the section, which lowers the lateral resonance from about
+        // 320 Hz (beam) to 240 Hz; below 100 Hz and above 540 Hz the two agree within
+        // 1.5 dB (docs/validation.md).
+        let deformable = model(&DeformableOptions::default());
+        let beam = TimoshenkoTrack::new(&TrackConfig::default()).unwrap();
+        let (mut vertical, mut lateral): (f64, f64) = (0.0, 0.0);
+        for f in (50..=3000).step_by(25).map(f64::from) {
+            let section = deformable.section_receptance(f).unwrap();
+            let b = beam.receptance(f);
+            vertical = vertical.max((db(section.vertical) - db(b.vertical)).abs());
+            if !(100.0..540.0).contains(&f) {
+                lateral = lateral.max((db(section.lateral) - db(b.lateral)).abs());
+            }
+        }
+        assert!(
+            vertical < 1.1,
+            "vertical: largest difference {vertical:.2} dB"
+        );
+        assert!(lateral < 1.5, "lateral: largest difference {lateral:.2} dB");
     }
 
     #[test]

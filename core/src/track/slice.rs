@@ -183,6 +183,22 @@ impl RailSlice {
         self.mesh.nodes.len() * NODE_DOFS
     }
 
+    /// The load vector of a unit force in `direction` spread over the section in
+    /// proportion to its mass (the consistent load of a uniform acceleration): its
+    /// resultant acts at the centroid, and its product with a displacement is the
+    /// mass-weighted mean displacement in `direction`.
+    pub fn section_load(&self, direction: Direction) -> Vec<f64> {
+        let n = self.face_dofs();
+        let mut uniform = vec![0.0; n];
+        for node in 0..self.mesh.nodes.len() {
+            uniform[NODE_DOFS * node + direction.node_dof()] = 1.0;
+        }
+        let mut load = vec![0.0; n];
+        self.pattern.multiply(&self.m0, &uniform, &mut load);
+        let total: f64 = load.iter().sum();
+        load.iter().map(|f| f / total).collect()
+    }
+
     /// The contact-point load vector for a unit force in `direction`.
     pub fn contact_load(&self, direction: Direction) -> Vec<f64> {
         let mut f = vec![0.0; self.face_dofs()];
