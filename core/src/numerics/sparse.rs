@@ -322,6 +322,7 @@ impl SymmetricPattern {
             Default::default(),
         ) {
             Ok(_) => Ok(Cholesky {
+                inverse_diagonal: analysis.layout.inverse_diagonal(&factor),
                 layout: Arc::clone(&analysis.layout),
                 work: RefCell::new(Vec::new()),
                 factor,
@@ -342,10 +343,10 @@ impl SymmetricPattern {
 pub struct NodalMatrix {
     components: usize,
     row_ptr: Vec<usize>,
-    columns: Vec<usize>,
+    columns: Vec<u32>,
     values: Vec<f64>,
-    /// Free index of every dof (`None` for a constrained one).
-    free: Vec<Option<usize>>,
+    /// Free index of every dof (`NONE` for a constrained one).
+    free: Vec<u32>,
     /// Dof-level copy of the vector being multiplied (constrained dofs zero).
     expanded: RefCell<Vec<f64>>,
 }
@@ -362,8 +363,8 @@ impl NodalMatrix {
         free: &[Option<usize>],
     ) -> Self {
         assert!(
-            (1..=8).contains(&components),
-            "a node carries 1 to 8 components"
+            (1..=3).contains(&components),
+            "a node carries 1 to 3 components"
         );
         let mut triplets: Vec<(usize, usize, f64)> = Vec::new();
         for e in 0..elements {
@@ -385,7 +386,7 @@ impl NodalMatrix {
             if last == Some((a, b)) {
                 *values.last_mut().expect("an entry was pushed") += v;
             } else {
-                columns.push(b);
+                columns.push(b as u32);
                 values.push(v);
                 row_ptr[a + 1] += 1;
                 last = Some((a, b));
@@ -399,41 +400,38 @@ impl NodalMatrix {
             row_ptr,
             columns,
             values,
-            free: free.to_vec(),
+            free: free.iter().map(|f| f.map_or(NONE, |i| i as u32)).collect(),
             expanded: RefCell::new(vec![0.0; free.len()]),
         }
     }
 
     /// `y = scale * A x` over the free dofs.
     pub fn multiply(&self, scale: f64, x: &[f64], y: &mut [f64]) {
-        let mut expanded = self.expanded.borrow_mut();
-        for (slot, free) in expanded.iter_mut().zip(&self.free) {
-            *slot = free.map_or(0.0, |i| x[i]);
-        }
         match self.components {
-            1 => self.multiply_expanded::<1>(scale, &expanded, y),
-            2 => self.multiply_expanded::<2>(scale, &expanded, y),
-            3 => self.multiply_expanded::<3>(scale, &expanded, y),
-            _ => self.multiply_expanded::<8>(scale, &expanded, y),
+            1 => self.multiply_with::<1>(scale, x, y),
+            2 => self.multiply_with::<2>(scale, x, y),
+            _ => self.multiply_with::<3>(scale, x, y),
         }
     }
 
-    /// The product with the dof-level vector `x` for `C` components per node (the
-    /// components beyond the matrix's own are left out when `C` is larger).
-    fn multiply_expanded<const C: usize>(&self, scale: f64, x: &[f64], y: &mut [f64]) {
-        let c = self.components;
+    /// The product for `C` (= `components`) components per node.
+    fn multiply_with<const C: usize>(&self, scale: f64, x: &[f64], y: &mut [f64]) {
+        let mut expanded = self.expanded.borrow_mut();
+        for (slot, &free) in expanded.iter_mut().zip(&self.free) {
+            *slot = if free == NONE { 0.0 } else { x[free as usize] };
+        }
         for node in 0..self.row_ptr.len() - 1 {
             let mut sums = [0.0; C];
             let range = self.row_ptr[node]..self.row_ptr[node + 1];
             for (&v, &column) in self.values[range.clone()].iter().zip(&self.columns[range]) {
-                let start = c * column;
-                for (d, sum) in sums.iter_mut().enumerate().take(c) {
-                    *sum += v * x[start + d];
+                let start = C * column as usize;
+                for (sum, x) in sums.iter_mut().zip(&expanded[start..start + C]) {
+                    *sum += v * x;
                 }
             }
-            for (d, sum) in sums.iter().enumerate().take(c) {
-                if let Some(i) = self.free[c * node + d] {
-                    y[i] = scale * sum;
+            for (sum, &free) in sums.iter().zip(&self.free[C * node..C * node + C]) {
+                if free != NONE {
+                    y[free as usize] = scale * sum;
                 }
             }
         }
@@ -521,9 +519,21 @@ impl SupernodalLayout {
         })
     }
 
+    /// The reciprocals of the factor's diagonal, in the permuted numbering.
+    fn inverse_diagonal(&self, factor: &[f64]) -> Vec<f64> {
+        let mut inverse = vec![0.0; self.inverse_len()];
+        for node in &self.supernodes {
+            let height = node.columns + (node.rows.end - node.rows.start);
+            for j in 0..node.columns {
+                inverse[node.start + j] = 1.0 / factor[node.values + j * height + j];
+            }
+        }
+        inverse
+    }
+
     /// Solves `L L^T X = B` in place for the columns of `x` (column-major, `n` rows each);
     /// `work` holds at least `n + widest` values per column.
-    fn solve(&self, factor: &[f64], x: &mut [f64], work: &mut [f64]) {
+    fn solve(&self, factor: &[f64], inverse_diagonal: &[f64], x: &mut [f64], work: &mut [f64]) {
         let n = self.inverse_len();
         let columns = x.len() / n;
         let (permuted, below) = work.split_at_mut(n * columns);
@@ -534,14 +544,14 @@ impl SupernodalLayout {
                         *yi = b[from];
                     }
                 }
-                self.substitute(factor, permuted, n, below);
+                self.substitute(factor, inverse_diagonal, permuted, n, below);
                 for (b, y) in x.chunks_exact_mut(n).zip(permuted.chunks_exact(n)) {
                     for (bi, &at) in b.iter_mut().zip(inverse) {
                         *bi = y[at];
                     }
                 }
             }
-            None => self.substitute(factor, x, n, below),
+            None => self.substitute(factor, inverse_diagonal, x, n, below),
         }
     }
 
@@ -555,7 +565,14 @@ impl SupernodalLayout {
     /// for every column of `y` (`n` rows each) supernode by supernode, so each block of
     /// the factor is read from memory once for all columns; `below` is workspace of at
     /// least `widest` values.
-    fn substitute(&self, factor: &[f64], y: &mut [f64], n: usize, below: &mut [f64]) {
+    fn substitute(
+        &self,
+        factor: &[f64],
+        inverse_diagonal: &[f64],
+        y: &mut [f64],
+        n: usize,
+        below: &mut [f64],
+    ) {
         // Forward: L Z = Y.
         for node in &self.supernodes {
             let (c, rows) = (node.columns, &self.rows[node.rows.clone()]);
@@ -566,9 +583,10 @@ impl SupernodalLayout {
             for column in y.chunks_exact_mut(n) {
                 let (head, tail) = column.split_at_mut(offset);
                 let top = &mut head[node.start..];
+                let inverse = &inverse_diagonal[node.start..offset];
                 for j in 0..c {
                     let diagonal_block = &block[j * height..j * height + c];
-                    top[j] /= diagonal_block[j];
+                    top[j] *= inverse[j];
                     super::axpy(-top[j], &diagonal_block[j + 1..], &mut top[j + 1..]);
                 }
                 sums.fill(0.0);
@@ -604,7 +622,7 @@ impl SupernodalLayout {
                         .zip(&top[j + 1..])
                         .map(|(l, t)| l * t)
                         .sum();
-                    top[j] = (top[j] - above) / diagonal_block[j];
+                    top[j] = (top[j] - above) * inverse_diagonal[node.start + j];
                 }
             }
         }
@@ -621,6 +639,8 @@ impl CholeskyAnalysis {
 /// A sparse Cholesky factorization `A = L L^T`.
 pub struct Cholesky {
     layout: Arc<SupernodalLayout>,
+    /// 1 / L_jj (multiplications instead of divisions in the substitutions).
+    inverse_diagonal: Vec<f64>,
     /// Workspace of the solves (grown to the widest call).
     work: RefCell<Vec<f64>>,
     factor: Vec<f64>,
@@ -645,7 +665,8 @@ impl Cholesky {
             if work.len() < needed {
                 work.resize(needed, 0.0);
             }
-            self.layout.solve(&self.factor, chunk, &mut work);
+            self.layout
+                .solve(&self.factor, &self.inverse_diagonal, chunk, &mut work);
         }
     }
 }
