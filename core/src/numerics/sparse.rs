@@ -521,7 +521,7 @@ impl SupernodalLayout {
 
     /// The reciprocals of the factor's diagonal, in the permuted numbering.
     fn inverse_diagonal(&self, factor: &[f64]) -> Vec<f64> {
-        let mut inverse = vec![0.0; self.inverse_len()];
+        let mut inverse = vec![0.0; self.dim()];
         for node in &self.supernodes {
             let height = node.columns + (node.rows.end - node.rows.start);
             for j in 0..node.columns {
@@ -532,9 +532,9 @@ impl SupernodalLayout {
     }
 
     /// Solves `L L^T X = B` in place for the columns of `x` (column-major, `n` rows each);
-    /// `work` holds at least `n + widest` values per column.
+    /// `work` holds at least `n` values per column plus `widest`.
     fn solve(&self, factor: &[f64], inverse_diagonal: &[f64], x: &mut [f64], work: &mut [f64]) {
-        let n = self.inverse_len();
+        let n = self.dim();
         let columns = x.len() / n;
         let (permuted, below) = work.split_at_mut(n * columns);
         match &self.permutation {
@@ -555,7 +555,8 @@ impl SupernodalLayout {
         }
     }
 
-    fn inverse_len(&self) -> usize {
+    /// Number of unknowns.
+    fn dim(&self) -> usize {
         self.supernodes
             .last()
             .map_or(0, |node| node.start + node.columns)
