@@ -124,8 +124,8 @@ pub struct Lanczos {
     last_beta: f64,
 }
 
-/// The Ritz pairs of the current tridiagonal matrix: theta descending, the last
-/// component of each eigenvector of T, and the eigenvectors themselves.
+/// The Ritz pairs of the current tridiagonal matrix T: theta descending, the
+/// eigenvectors of T (columns in the same order) and the residual norm of each pair.
 struct RitzPairs {
     theta: Vec<f64>,
     vectors: DMatrix<f64>,

@@ -654,6 +654,22 @@ impl WheelModel {
         ))
     }
 
+    /// Runs `work` on a factorized harmonic's pencil and Lanczos run; returns its result
+    /// with the time taken and the Lanczos steps it added.
+    fn continue_run<T>(
+        &self,
+        solver: &mut HarmonicSolver,
+        work: impl FnOnce(&HarmonicPencil<'_>, &mut Lanczos) -> Result<T, LanczosError>,
+    ) -> Result<(T, Duration, usize), ModalError> {
+        let start = Instant::now();
+        let harmonic = solver.harmonic;
+        let (pencil, lanczos) = solver.parts(&self.nodal_mass);
+        let before = lanczos.steps();
+        let result =
+            work(&pencil, lanczos).map_err(|source| ModalError::Eigen { harmonic, source })?;
+        Ok((result, start.elapsed(), lanczos.steps() - before))
+    }
+
     /// The lowest `count` modes of a factorized harmonic (fewer if the problem is
     /// smaller), continuing its Lanczos run; with the time and the steps added.
     fn extract(
@@ -661,14 +677,9 @@ impl WheelModel {
         solver: &mut HarmonicSolver,
         count: usize,
     ) -> Result<(HarmonicModes, Duration, usize), ModalError> {
-        let start = Instant::now();
-        let harmonic = solver.harmonic;
-        let (pencil, lanczos) = solver.parts(&self.nodal_mass);
-        let before = lanczos.steps();
-        let pairs = lanczos
-            .smallest(&pencil, count.min(self.dofs()))
-            .map_err(|source| ModalError::Eigen { harmonic, source })?;
-        let steps = lanczos.steps() - before;
+        let count = count.min(self.dofs());
+        let (pairs, time, steps) =
+            self.continue_run(solver, |pencil, lanczos| lanczos.smallest(pencil, count))?;
         let total = self.free.len();
         let shapes = pairs
             .vectors
@@ -683,15 +694,12 @@ impl WheelModel {
                 full
             })
             .collect();
-        Ok((
-            HarmonicModes {
-                harmonic,
-                eigenvalues: pairs.values,
-                shapes,
-            },
-            start.elapsed(),
-            steps,
-        ))
+        let modes = HarmonicModes {
+            harmonic: solver.harmonic,
+            eigenvalues: pairs.values,
+            shapes,
+        };
+        Ok((modes, time, steps))
     }
 
     /// Loose estimates of the lowest `count` eigenvalues of a factorized harmonic (fewer
@@ -701,14 +709,10 @@ impl WheelModel {
         solver: &mut HarmonicSolver,
         count: usize,
     ) -> Result<(RitzEstimates, Duration, usize), ModalError> {
-        let start = Instant::now();
-        let harmonic = solver.harmonic;
-        let (pencil, lanczos) = solver.parts(&self.nodal_mass);
-        let before = lanczos.steps();
-        let estimates = lanczos
-            .estimates(&pencil, count.min(self.dofs()), ESTIMATE_TOLERANCE)
-            .map_err(|source| ModalError::Eigen { harmonic, source })?;
-        Ok((estimates, start.elapsed(), lanczos.steps() - before))
+        let count = count.min(self.dofs());
+        self.continue_run(solver, |pencil, lanczos| {
+            lanczos.estimates(pencil, count, ESTIMATE_TOLERANCE)
+        })
     }
 
     /// The lowest `count` modes of one harmonic, with the time spent factorizing and in
