@@ -222,10 +222,7 @@ pub fn assemble_triplets(mesh: &Mesh, material: &Material, harmonic: u32) -> (Tr
     let mut m_triplets = Vec::with_capacity(mesh.elements.len() * 324);
     for e in 0..mesh.elements.len() {
         let (k, m) = element_matrices(mesh, e, material, harmonic);
-        let dofs: Vec<usize> = mesh.elements[e]
-            .iter()
-            .flat_map(|&node| (0..3).map(move |d| 3 * node + d))
-            .collect();
+        let dofs = mesh.element_dofs(e, 3);
         for i in 0..18 {
             for j in 0..18 {
                 if k[i][j] != 0.0 {

@@ -150,6 +150,15 @@ pub struct MappedPoint {
 }
 
 impl Mesh {
+    /// The global dofs of element `e` with `components` dofs per node (dof
+    /// `components * node + d`), node after node.
+    pub fn element_dofs(&self, e: usize, components: usize) -> Vec<usize> {
+        self.elements[e]
+            .iter()
+            .flat_map(|&node| (0..components).map(move |d| components * node + d))
+            .collect()
+    }
+
     /// The isoparametric map of element `e` at (xi, eta).
     pub fn map_point(&self, e: usize, xi: f64, eta: f64) -> MappedPoint {
         let (shape, d) = shape_functions(xi, eta);

@@ -519,13 +519,25 @@ impl SupernodalLayout {
         })
     }
 
+    /// A supernode's rows below its diagonal block, the height of its dense block and
+    /// the block itself (column-major, `height` x `columns`).
+    fn block<'a>(&'a self, node: &Supernode, factor: &'a [f64]) -> (&'a [usize], usize, &'a [f64]) {
+        let rows = &self.rows[node.rows.clone()];
+        let height = node.columns + rows.len();
+        (
+            rows,
+            height,
+            &factor[node.values..node.values + height * node.columns],
+        )
+    }
+
     /// The reciprocals of the factor's diagonal, in the permuted numbering.
     fn inverse_diagonal(&self, factor: &[f64]) -> Vec<f64> {
         let mut inverse = vec![0.0; self.dim()];
         for node in &self.supernodes {
-            let height = node.columns + (node.rows.end - node.rows.start);
+            let (_, height, block) = self.block(node, factor);
             for j in 0..node.columns {
-                inverse[node.start + j] = 1.0 / factor[node.values + j * height + j];
+                inverse[node.start + j] = 1.0 / block[j * height + j];
             }
         }
         inverse
@@ -576,10 +588,8 @@ impl SupernodalLayout {
     ) {
         // Forward: L Z = Y.
         for node in &self.supernodes {
-            let (c, rows) = (node.columns, &self.rows[node.rows.clone()]);
-            let height = c + rows.len();
-            let block = &factor[node.values..node.values + height * c];
-            let offset = node.start + c;
+            let (rows, height, block) = self.block(node, factor);
+            let (c, offset) = (node.columns, node.start + node.columns);
             let sums = &mut below[..rows.len()];
             for column in y.chunks_exact_mut(n) {
                 let (head, tail) = column.split_at_mut(offset);
@@ -601,10 +611,8 @@ impl SupernodalLayout {
         }
         // Backward: L^T X = Z.
         for node in self.supernodes.iter().rev() {
-            let (c, rows) = (node.columns, &self.rows[node.rows.clone()]);
-            let height = c + rows.len();
-            let block = &factor[node.values..node.values + height * c];
-            let offset = node.start + c;
+            let (rows, height, block) = self.block(node, factor);
+            let (c, offset) = (node.columns, node.start + node.columns);
             let gathered = &mut below[..rows.len()];
             for column in y.chunks_exact_mut(n) {
                 let (head, tail) = column.split_at_mut(offset);
@@ -786,14 +794,13 @@ mod tests {
         components: usize,
         free: &[Option<usize>],
     ) -> (SymmetricPattern, Vec<f64>) {
-        let element_dofs = |e: usize| -> Vec<usize> {
-            mesh.elements[e]
-                .iter()
-                .flat_map(|&node| (0..components).map(move |d| components * node + d))
-                .collect()
-        };
-        let pattern =
-            SymmetricPattern::new(mesh.elements.len(), 6 * components, element_dofs, free).unwrap();
+        let pattern = SymmetricPattern::new(
+            mesh.elements.len(),
+            6 * components,
+            |e| mesh.element_dofs(e, components),
+            free,
+        )
+        .unwrap();
         let mut values = pattern.zeros();
         for e in 0..mesh.elements.len() {
             let matrix = expanded_element(&scalar_element(mesh, e), components);

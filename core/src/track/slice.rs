@@ -121,14 +121,12 @@ impl RailSlice {
         mesh.check(0.2)?;
         let nodes = mesh.nodes.len();
         let free: Vec<Option<usize>> = (0..nodes * NODE_DOFS).map(Some).collect();
-        let element_dofs = |e: usize| -> Vec<usize> {
-            mesh.elements[e]
-                .iter()
-                .flat_map(|&n| (0..NODE_DOFS).map(move |d| NODE_DOFS * n + d))
-                .collect()
-        };
-        let pattern =
-            SymmetricPattern::new(mesh.elements.len(), ELEMENT_DOFS, element_dofs, &free)?;
+        let pattern = SymmetricPattern::new(
+            mesh.elements.len(),
+            ELEMENT_DOFS,
+            |e| mesh.element_dofs(e, NODE_DOFS),
+            &free,
+        )?;
         let mut k0 = pattern.zeros();
         let mut k2 = pattern.zeros();
         let mut m0 = pattern.zeros();

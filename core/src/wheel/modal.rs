@@ -535,13 +535,8 @@ impl WheelModel {
         // Free dofs numbered in a fill-reducing order, so the factorizations and solves
         // of every harmonic work on the matrices as assembled.
         order_free_dofs(mesh.nodes.len(), 3, &mesh.elements, &mut free)?;
-        let element_dofs = |e: usize| -> Vec<usize> {
-            mesh.elements[e]
-                .iter()
-                .flat_map(|&node| (0..3).map(move |d| 3 * node + d))
-                .collect()
-        };
-        let pattern = SymmetricPattern::new(mesh.elements.len(), 18, element_dofs, &free)?;
+        let pattern =
+            SymmetricPattern::new(mesh.elements.len(), 18, |e| mesh.element_dofs(e, 3), &free)?;
         let mut k_parts = [pattern.zeros(), pattern.zeros(), pattern.zeros()];
         let mut mass = pattern.zeros();
         let mut scalar_masses = Vec::with_capacity(mesh.elements.len());
@@ -929,10 +924,7 @@ impl WheelModel {
         for e in 0..self.mesh.elements.len() {
             let (k, _) = crate::axisymmetric::element_parts(&self.mesh, e, &self.material)
                 .matrices(harmonic);
-            let dofs: Vec<usize> = self.mesh.elements[e]
-                .iter()
-                .flat_map(|&node| (0..3).map(move |d| 3 * node + d))
-                .collect();
+            let dofs = self.mesh.element_dofs(e, 3);
             for i in 0..18 {
                 let mut sum = 0.0;
                 for j in 0..18 {
