@@ -294,7 +294,7 @@ mod tests {
             &outline,
             &MeshOptions {
                 max_element_size: h,
-                min_angle_deg: 25.0,
+                ..MeshOptions::default()
             },
         )
         .unwrap()

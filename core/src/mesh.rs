@@ -1,9 +1,12 @@
 //! Quadratic triangle meshes of cross-sections (thesis 3.5.2.2: quadratic elements, maximum
 //! size h = 7 mm by default). A constrained Delaunay triangulation of the outline is refined
 //! (Ruppert/Chew refinement of the `spade` crate) until no triangle is larger than an
-//! equilateral one of side h and no angle is below the limit; mid-side nodes are added and
-//! those on curved boundaries, like every boundary vertex of an arc, are moved onto the arc,
-//! so the 6-node elements follow the true boundary.
+//! equilateral one of side h and no angle is below the limit; edge collapses, flips and
+//! smoothing (`improve`) then remove the small triangles the refinement leaves along the
+//! boundary within the same limits (the reference wheel at 7 mm: 1530 elements instead of
+//! 1831). Mid-side nodes are added and those on curved boundaries, like every boundary
+//! vertex of an arc, are moved onto the arc, so the 6-node elements follow the true
+//! boundary.
 //!
 //! Node order of an element: corners 0, 1, 2 counter-clockwise, then the mid-side nodes of
 //! edges 0-1, 1-2 and 2-0.
@@ -14,6 +17,8 @@ use spade::{
 };
 use std::collections::HashMap;
 
+mod improve;
+
 /// How to mesh.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MeshOptions {
@@ -21,6 +26,9 @@ pub struct MeshOptions {
     pub max_element_size: f64,
     /// Smallest angle the refinement aims for [degrees]; at most 30.
     pub min_angle_deg: f64,
+    /// Remove the refinement's small boundary triangles (`improve`). The pass does not
+    /// keep the mirror symmetry a symmetric outline's mesh nearly has.
+    pub improve: bool,
 }
 
 impl Default for MeshOptions {
@@ -28,6 +36,7 @@ impl Default for MeshOptions {
         Self {
             max_element_size: 0.007,
             min_angle_deg: 25.0,
+            improve: true,
         }
     }
 }
@@ -348,6 +357,19 @@ pub fn mesh_outline(outline: &Outline, options: &MeshOptions) -> Result<Mesh, Me
         options.min_angle_deg,
         budget,
     )?;
+    let triangles = if options.improve {
+        improve::improve(
+            &triangles,
+            &points,
+            improve::Limits {
+                max_edge: 1.0001 * h,
+                max_area: 1.0001 * area_limit,
+                min_angle_deg: options.min_angle_deg,
+            },
+        )
+    } else {
+        triangles
+    };
     Ok(build(&triangles, &points, &circles, h))
 }
 
@@ -473,6 +495,54 @@ fn triangulate(
     })
 }
 
+/// The distinct corners of a triangle soup, numbered in order of appearance.
+struct CornerNumbering {
+    points: Vec<[f64; 2]>,
+    /// Each triangle's corners, counter-clockwise.
+    triangles: Vec<[usize; 3]>,
+    /// Corner index of each point's exact coordinates.
+    index: HashMap<(u64, u64), usize>,
+    /// Triangles sharing each edge `(low, high)`: 1 on the boundary, 2 inside.
+    edge_count: HashMap<(usize, usize), usize>,
+}
+
+impl CornerNumbering {
+    fn key(p: [f64; 2]) -> (u64, u64) {
+        (p[0].to_bits(), p[1].to_bits())
+    }
+
+    fn of(soup: &[[[f64; 2]; 3]]) -> Self {
+        let mut index: HashMap<(u64, u64), usize> = HashMap::new();
+        let mut points: Vec<[f64; 2]> = Vec::new();
+        let mut triangles = Vec::with_capacity(soup.len());
+        let mut edge_count: HashMap<(usize, usize), usize> = HashMap::new();
+        for t in soup {
+            let mut ids = [0usize; 3];
+            for k in 0..3 {
+                ids[k] = *index.entry(Self::key(t[k])).or_insert_with(|| {
+                    points.push(t[k]);
+                    points.len() - 1
+                });
+            }
+            let [a, b, c] = ids.map(|i| points[i]);
+            if (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]) < 0.0 {
+                ids.swap(1, 2);
+            }
+            for k in 0..3 {
+                let (a, b) = (ids[k], ids[(k + 1) % 3]);
+                *edge_count.entry((a.min(b), a.max(b))).or_default() += 1;
+            }
+            triangles.push(ids);
+        }
+        Self {
+            points,
+            triangles,
+            index,
+            edge_count,
+        }
+    }
+}
+
 /// Numbers the nodes, orients the elements, adds mid-side nodes and moves boundary nodes
 /// of arcs onto their circles.
 fn build(
@@ -481,33 +551,10 @@ fn build(
     circles: &[Option<Circle>],
     h: f64,
 ) -> Mesh {
-    let key = |p: [f64; 2]| (p[0].to_bits(), p[1].to_bits());
-    let mut index: HashMap<(u64, u64), usize> = HashMap::new();
-    let mut nodes: Vec<[f64; 2]> = Vec::new();
-    let mut corner_elements = Vec::with_capacity(triangles.len());
-    for t in triangles {
-        let mut ids = [0usize; 3];
-        for k in 0..3 {
-            ids[k] = *index.entry(key(t[k])).or_insert_with(|| {
-                nodes.push(t[k]);
-                nodes.len() - 1
-            });
-        }
-        let [a, b, c] = ids.map(|i| nodes[i]);
-        let signed = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
-        if signed < 0.0 {
-            ids.swap(1, 2);
-        }
-        corner_elements.push(ids);
-    }
-    // Boundary edges belong to one element only.
-    let mut edge_count: HashMap<(usize, usize), usize> = HashMap::new();
-    for ids in &corner_elements {
-        for k in 0..3 {
-            let (a, b) = (ids[k], ids[(k + 1) % 3]);
-            *edge_count.entry((a.min(b), a.max(b))).or_default() += 1;
-        }
-    }
+    let corners = CornerNumbering::of(triangles);
+    let mut nodes = corners.points;
+    let corner_elements = corners.triangles;
+    let edge_count = corners.edge_count;
     let tolerance = 1e-6 * h;
     let circle_at = |p: [f64; 2]| {
         let (piece, distance) = nearest_piece((p[0], p[1]), points);
@@ -600,6 +647,7 @@ mod tests {
                 &MeshOptions {
                     max_element_size: h,
                     min_angle_deg: 25.0,
+                    ..MeshOptions::default()
                 },
             )
             .unwrap();
@@ -644,6 +692,8 @@ mod tests {
             &MeshOptions {
                 max_element_size: 0.01,
                 min_angle_deg: 25.0,
+                // As the track model meshes it.
+                improve: false,
             },
         )
         .unwrap();
@@ -657,6 +707,81 @@ mod tests {
         let q = mesh.quality();
         eprintln!("UIC54 at 10 mm: {q:?}");
         assert!(q.max_edge <= 0.01 * 1.0001);
+    }
+
+    /// The improvement pass on the refined triangulations of the reference wheel (thin web,
+    /// small and large arcs) and of the UIC54 rail: markedly fewer triangles over the same
+    /// region (every edge shared by one or two triangles, every outline vertex still on
+    /// the boundary, the area unchanged) within every limit.
+    #[test]
+    fn the_improvement_removes_triangles_within_the_limits() {
+        let wheel = crate::wheel::WheelTemplate::default()
+            .build(&crate::wheel::WheelGenes::REFERENCE)
+            .unwrap()
+            .outline;
+        let rail = crate::track::rail_profile::RailProfile::uic54()
+            .outline()
+            .unwrap();
+        for (name, outline, h) in [("wheel", &wheel, 0.007), ("rail", &rail, 0.01)] {
+            let (points, circles) = outline.discretise(h, 30f64.to_radians(), true);
+            let area_limit = 0.25 * 3f64.sqrt() * h * h;
+            let seeds = lattice_seeds(&points, 0.99 * h);
+            let refined = triangulate(&points, &seeds, area_limit, h, 25.0, 1_000_000).unwrap();
+            let limits = improve::Limits {
+                max_edge: 1.0001 * h,
+                max_area: 1.0001 * area_limit,
+                min_angle_deg: 25.0,
+            };
+            let improved = improve::improve(&refined, &points, limits);
+            let (before, after) = (
+                build(&refined, &points, &circles, h),
+                build(&improved, &points, &circles, h),
+            );
+            let (q_before, q_after) = (before.quality(), after.quality());
+            eprintln!("{name}: {q_before:?} -> {q_after:?}");
+            assert!(
+                q_after.elements as f64 <= 0.9 * q_before.elements as f64,
+                "{name}"
+            );
+            assert!(q_after.max_edge <= limits.max_edge, "{name}");
+            assert!(
+                q_after.min_angle_deg >= q_before.min_angle_deg.min(25.0) - 1e-9,
+                "{name}"
+            );
+            after.check(0.5).unwrap();
+            let straight_area = |triangles: &[[[f64; 2]; 3]]| -> f64 {
+                triangles
+                    .iter()
+                    .map(|t| {
+                        let twice = (t[1][0] - t[0][0]) * (t[2][1] - t[0][1])
+                            - (t[2][0] - t[0][0]) * (t[1][1] - t[0][1]);
+                        assert!(0.5 * twice.abs() <= limits.max_area, "{name}");
+                        0.5 * twice.abs()
+                    })
+                    .sum()
+            };
+            let polygon = straight_area(&refined);
+            assert!(
+                (straight_area(&improved) / polygon - 1.0).abs() < 1e-12,
+                "{name}"
+            );
+            let exact = outline.properties().area;
+            assert!((after.area() / exact - 1.0).abs() < 1e-5, "{name}");
+            let corners = CornerNumbering::of(&improved);
+            assert!(
+                corners.edge_count.values().all(|&c| c == 1 || c == 2),
+                "{name}"
+            );
+            let mut on_boundary = vec![false; corners.points.len()];
+            for (&(a, b), _) in corners.edge_count.iter().filter(|(_, c)| **c == 1) {
+                on_boundary[a] = true;
+                on_boundary[b] = true;
+            }
+            for &(x, y) in &points {
+                let vertex = corners.index[&CornerNumbering::key([x, y])];
+                assert!(on_boundary[vertex], "{name}");
+            }
+        }
     }
 
     #[test]
@@ -682,7 +807,8 @@ mod tests {
                     &o,
                     &MeshOptions {
                         max_element_size: h,
-                        min_angle_deg: angle
+                        min_angle_deg: angle,
+                        ..MeshOptions::default()
                     }
                 )
                 .is_err()

@@ -731,7 +731,7 @@ mod tests {
             &outline,
             &crate::mesh::MeshOptions {
                 max_element_size: 0.01,
-                min_angle_deg: 25.0,
+                ..crate::mesh::MeshOptions::default()
             },
         )
         .unwrap();

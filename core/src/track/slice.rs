@@ -115,6 +115,9 @@ impl RailSlice {
             outline,
             &MeshOptions {
                 max_element_size,
+                // A symmetric rail's mesh stays nearly mirror-symmetric (cross receptance
+                // 60 dB below the direct ones); the improvement pass would not keep that.
+                improve: false,
                 ..MeshOptions::default()
             },
         )?;

@@ -418,6 +418,9 @@ pub struct ModalSolution {
     pub timings: StageTimings,
     /// Lanczos steps (shifted solves) in all.
     pub solves: usize,
+    /// Harmonics shown to have no mode below the cut without an eigen-solve: their
+    /// `K_n - cut M` is positive definite.
+    pub harmonics_without_modes: Vec<u32>,
 }
 
 /// Factorized harmonics of a wheel model, kept after the modal analysis so static load
@@ -515,6 +518,7 @@ impl WheelModel {
             &MeshOptions {
                 max_element_size: options.max_element_size,
                 min_angle_deg: options.min_angle_deg,
+                improve: true,
             },
         )?;
         timings.mesh = start.elapsed();
@@ -626,27 +630,47 @@ impl WheelModel {
         self.pattern.nnz()
     }
 
+    /// The entries of `c_n (K_n - shift M)` on the pattern (the circumferential factor c_n
+    /// scales both matrices, see `HarmonicPencil`).
+    fn shifted_stiffness(&self, harmonic: u32, shift: f64) -> Vec<f64> {
+        let n = f64::from(harmonic);
+        let c = crate::axisymmetric::circumferential_factor(harmonic);
+        (0..self.mass.len())
+            .map(|p| {
+                c * (self.k_parts[0][p] + n * self.k_parts[1][p] + n * n * self.k_parts[2][p]
+                    - shift * self.mass[p])
+            })
+            .collect()
+    }
+
     /// Factorizes the shifted stiffness of one harmonic; returns the solver and the time.
     fn harmonic_solver(&self, harmonic: u32) -> Result<(HarmonicSolver, Duration), ModalError> {
         let start = Instant::now();
-        let n = f64::from(harmonic);
-        let c = crate::axisymmetric::circumferential_factor(harmonic);
-        let shifted: Vec<f64> = (0..self.mass.len())
-            .map(|p| {
-                c * (self.k_parts[0][p] + n * self.k_parts[1][p] + n * n * self.k_parts[2][p]
-                    - self.shift * self.mass[p])
-            })
-            .collect();
-        let factor = self.pattern.factorize(&self.analysis, &shifted)?;
+        let factor = self.pattern.factorize(
+            &self.analysis,
+            &self.shifted_stiffness(harmonic, self.shift),
+        )?;
         Ok((
             HarmonicSolver {
                 harmonic,
                 factor,
-                mass_scale: c,
+                mass_scale: crate::axisymmetric::circumferential_factor(harmonic),
                 lanczos: Lanczos::new(self.shift, LanczosOptions::default()),
             },
             start.elapsed(),
         ))
+    }
+
+    /// Whether `K_n - shift M` is positive definite for harmonic `harmonic` (then no
+    /// eigenvalue lies below `shift`: Sylvester's law of inertia), with the time taken.
+    fn definite_above(&self, harmonic: u32, shift: f64) -> Result<(bool, Duration), ModalError> {
+        let start = Instant::now();
+        let shifted = self.shifted_stiffness(harmonic, shift);
+        match self.pattern.factorize(&self.analysis, &shifted) {
+            Ok(_) => Ok((true, start.elapsed())),
+            Err(SparseError::NotPositiveDefinite) => Ok((false, start.elapsed())),
+            Err(other) => Err(other.into()),
+        }
     }
 
     /// Runs `work` on a factorized harmonic's pencil and Lanczos run; returns its result
@@ -710,6 +734,30 @@ impl WheelModel {
         })
     }
 
+    /// One sweep over the factorized harmonics: one more loose estimate for each whose
+    /// highest may lie below `limit` (its lower bound does). Returns whether any was
+    /// added, with the time and the Lanczos steps.
+    fn widen_below(
+        &self,
+        solvers: &mut [Option<HarmonicSolver>],
+        estimates: &mut [RitzEstimates],
+        limit: f64,
+    ) -> Result<(bool, Duration, usize), ModalError> {
+        let (mut widened, mut time, mut solves) = (false, Duration::ZERO, 0);
+        for (solver, estimate) in solvers.iter_mut().zip(estimates.iter_mut()) {
+            let Some(solver) = solver else { continue };
+            let known = estimate.upper.len();
+            if known < self.dofs() && estimate.lower.last().is_none_or(|&l| l <= limit) {
+                let (wider, e, steps) = self.estimate(solver, known + 1)?;
+                time += e;
+                solves += steps;
+                *estimate = wider;
+                widened = true;
+            }
+        }
+        Ok((widened, time, solves))
+    }
+
     /// The lowest `count` modes of one harmonic, with the time spent factorizing and in
     /// the eigen-solver and the Lanczos steps taken.
     pub fn harmonic_modes(
@@ -735,55 +783,88 @@ impl WheelModel {
     /// lowest eigenvalues of every harmonic; more loose estimates wherever the highest
     /// one may still lie below the cut they imply (the N_m-th estimate, never below the
     /// true cut since Ritz values bound their eigenvalues from above); then the modes
-    /// that may lie below the cut, converged to the full tolerance.
+    /// that may lie below the cut, converged to the full tolerance. Once the harmonics
+    /// so far imply a cut, a harmonic whose `K_n - cut M` has a Cholesky factor is left
+    /// out without any eigen-solve (by Sylvester's law of inertia none of its eigenvalues
+    /// lies below the cut); on the reference wheel these are n = 8..12, a third of the
+    /// Lanczos steps before.
     pub fn solve_keeping_factors(&self) -> Result<(ModalSolution, Factorizations), ModalError> {
         let mut timings = self.timings;
         let mut solves = 0;
         let harmonics = self.options.max_harmonic + 1;
         let weight = |n: u32| if n == 0 { 1 } else { 2 };
+        let estimated_cut = |estimates: &[RitzEstimates]| {
+            let upper: Vec<(u32, Vec<f64>)> = (0..estimates.len())
+                .map(|n| (n as u32, estimates[n].upper.clone()))
+                .collect();
+            self.cut_of(&upper, &weight)
+        };
         // Two per harmonic already give 2 + 4 N estimates (counting pairs twice), enough
         // for a first estimate of the cut.
         let initial = 2;
-        let mut solvers = Vec::with_capacity(harmonics as usize);
-        let mut estimates = Vec::with_capacity(harmonics as usize);
+        // `None`: a harmonic shown to have no eigenvalue below the cut.
+        let mut solvers: Vec<Option<HarmonicSolver>> = Vec::with_capacity(harmonics as usize);
+        let mut estimates: Vec<RitzEstimates> = Vec::with_capacity(harmonics as usize);
         for n in 0..harmonics {
+            // The cut implied by the harmonics so far only falls as more are added, so a
+            // harmonic with K - cut M positive definite has nothing below the final cut.
+            let cut = estimated_cut(&estimates);
+            if cut.is_finite() {
+                let (definite, f) = self.definite_above(n, cut)?;
+                timings.factorization += f;
+                if definite {
+                    solvers.push(None);
+                    estimates.push(RitzEstimates {
+                        upper: Vec::new(),
+                        lower: Vec::new(),
+                    });
+                    continue;
+                }
+            }
             let (mut solver, f) = self.harmonic_solver(n)?;
             let (estimate, e, steps) = self.estimate(&mut solver, initial)?;
             timings.factorization += f;
             timings.eigensolve += e;
             solves += steps;
+            let newest_lowest = estimate.upper.first().copied().unwrap_or(f64::INFINITY);
             estimates.push(estimate);
-            solvers.push(solver);
+            solvers.push(Some(solver));
+            // While the harmonics so far do not yet hold N_m estimates, widen those whose
+            // highest may lie below the newest harmonic's lowest: the lowest modes of the
+            // harmonics rise with n, so these are wanted and bring the cut into being
+            // before the harmonics that have nothing below it.
+            while !estimated_cut(&estimates).is_finite() {
+                let (widened, e, steps) =
+                    self.widen_below(&mut solvers, &mut estimates, newest_lowest)?;
+                timings.eigensolve += e;
+                solves += steps;
+                if !widened {
+                    break;
+                }
+            }
         }
-        let estimated_cut = |estimates: &[RitzEstimates]| {
-            let upper: Vec<(u32, Vec<f64>)> = (0..harmonics)
-                .map(|n| (n, estimates[n as usize].upper.clone()))
-                .collect();
-            self.cut_of(&upper, &weight)
-        };
         // Sweeps over the harmonics: one more estimate wherever the highest may still lie
         // below the cut (which only falls as estimates are added), until a sweep adds none.
         loop {
             let cut = estimated_cut(&estimates);
-            let mut widened = false;
-            for n in 0..harmonics as usize {
-                let known = estimates[n].upper.len();
-                let may_have_more = estimates[n].lower.last().is_none_or(|&l| l <= cut);
-                if known < self.dofs() && may_have_more {
-                    let (estimate, e, steps) = self.estimate(&mut solvers[n], known + 1)?;
-                    timings.eigensolve += e;
-                    solves += steps;
-                    estimates[n] = estimate;
-                    widened = true;
-                }
-            }
+            let (widened, e, steps) = self.widen_below(&mut solvers, &mut estimates, cut)?;
+            timings.eigensolve += e;
+            solves += steps;
             if !widened {
                 break;
             }
         }
         let cut = estimated_cut(&estimates);
         let mut found: Vec<HarmonicModes> = Vec::with_capacity(harmonics as usize);
-        for (solver, estimate) in solvers.iter_mut().zip(&estimates) {
+        for (n, (solver, estimate)) in solvers.iter_mut().zip(&estimates).enumerate() {
+            let Some(solver) = solver else {
+                found.push(HarmonicModes {
+                    harmonic: n as u32,
+                    eigenvalues: Vec::new(),
+                    shapes: Vec::new(),
+                });
+                continue;
+            };
             let wanted = estimate.lower.iter().filter(|&&l| l <= cut).count();
             let (modes, e, steps) = self.extract(solver, wanted)?;
             timings.eigensolve += e;
@@ -830,10 +911,11 @@ impl WheelModel {
                 shapes,
                 timings,
                 solves,
+                harmonics_without_modes: (0..harmonics)
+                    .filter(|&n| solvers[n as usize].is_none())
+                    .collect(),
             },
-            Factorizations {
-                solvers: solvers.into_iter().map(Some).collect(),
-            },
+            Factorizations { solvers },
         ))
     }
 
@@ -1122,6 +1204,12 @@ mod tests {
             expected.push((f, n));
         }
         let solution = model.solve().unwrap();
+        // The highest harmonics are settled by the definiteness test alone.
+        assert!(
+            solution.harmonics_without_modes.contains(&12),
+            "{:?}",
+            solution.harmonics_without_modes
+        );
         assert_eq!(solution.modes.len(), expected.len());
         for (mode, (f, n)) in solution.modes.iter().zip(&expected) {
             assert_eq!(
