@@ -360,7 +360,6 @@ pub fn mesh_outline(outline: &Outline, options: &MeshOptions) -> Result<Mesh, Me
     let triangles = if options.improve {
         improve::improve(
             &triangles,
-            &points,
             improve::Limits {
                 max_edge: 1.0001 * h,
                 max_area: 1.0001 * area_limit,
@@ -500,8 +499,6 @@ struct CornerNumbering {
     points: Vec<[f64; 2]>,
     /// Each triangle's corners, counter-clockwise.
     triangles: Vec<[usize; 3]>,
-    /// Corner index of each point's exact coordinates.
-    index: HashMap<(u64, u64), usize>,
     /// Triangles sharing each edge `(low, high)`: 1 on the boundary, 2 inside.
     edge_count: HashMap<(usize, usize), usize>,
 }
@@ -537,7 +534,6 @@ impl CornerNumbering {
         Self {
             points,
             triangles,
-            index,
             edge_count,
         }
     }
@@ -610,6 +606,7 @@ fn build(
 mod tests {
     use super::*;
     use crate::geometry::Vertex;
+    use std::collections::HashSet;
     use std::f64::consts::PI;
 
     fn disc(r: f64) -> Outline {
@@ -711,8 +708,8 @@ mod tests {
 
     /// The improvement pass on the refined triangulations of the reference wheel (thin web,
     /// small and large arcs) and of the UIC54 rail: markedly fewer triangles over the same
-    /// region (every edge shared by one or two triangles, every outline vertex still on
-    /// the boundary, the area unchanged) within every limit.
+    /// region (every edge shared by one or two triangles, the boundary edges exactly the
+    /// refined ones, the area unchanged) within every limit.
     #[test]
     fn the_improvement_removes_triangles_within_the_limits() {
         let wheel = crate::wheel::WheelTemplate::default()
@@ -732,7 +729,7 @@ mod tests {
                 max_area: 1.0001 * area_limit,
                 min_angle_deg: 25.0,
             };
-            let improved = improve::improve(&refined, &points, limits);
+            let improved = improve::improve(&refined, limits);
             let (before, after) = (
                 build(&refined, &points, &circles, h),
                 build(&improved, &points, &circles, h),
@@ -740,7 +737,7 @@ mod tests {
             let (q_before, q_after) = (before.quality(), after.quality());
             eprintln!("{name}: {q_before:?} -> {q_after:?}");
             assert!(
-                q_after.elements as f64 <= 0.9 * q_before.elements as f64,
+                q_after.elements as f64 <= 0.93 * q_before.elements as f64,
                 "{name}"
             );
             assert!(q_after.max_edge <= limits.max_edge, "{name}");
@@ -767,20 +764,30 @@ mod tests {
             );
             let exact = outline.properties().area;
             assert!((after.area() / exact - 1.0).abs() < 1e-5, "{name}");
-            let corners = CornerNumbering::of(&improved);
-            assert!(
-                corners.edge_count.values().all(|&c| c == 1 || c == 2),
+            let boundary_edges = |soup: &[[[f64; 2]; 3]]| -> HashSet<[(u64, u64); 2]> {
+                let corners = CornerNumbering::of(soup);
+                assert!(
+                    corners.edge_count.values().all(|&c| c == 1 || c == 2),
+                    "{name}"
+                );
+                corners
+                    .edge_count
+                    .iter()
+                    .filter(|(_, count)| **count == 1)
+                    .map(|(&(a, b), _)| {
+                        let (ka, kb) = (
+                            CornerNumbering::key(corners.points[a]),
+                            CornerNumbering::key(corners.points[b]),
+                        );
+                        [ka.min(kb), ka.max(kb)]
+                    })
+                    .collect()
+            };
+            assert_eq!(
+                boundary_edges(&improved),
+                boundary_edges(&refined),
                 "{name}"
             );
-            let mut on_boundary = vec![false; corners.points.len()];
-            for (&(a, b), _) in corners.edge_count.iter().filter(|(_, c)| **c == 1) {
-                on_boundary[a] = true;
-                on_boundary[b] = true;
-            }
-            for &(x, y) in &points {
-                let vertex = corners.index[&CornerNumbering::key([x, y])];
-                assert!(on_boundary[vertex], "{name}");
-            }
         }
     }
 

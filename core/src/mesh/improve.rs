@@ -1,12 +1,13 @@
 //! Mesh improvement after the refinement (thesis 3.5.2.2 asks for quadratic elements of
 //! maximum size h; this pass meets the same limits with fewer of them). The refined
 //! Delaunay triangulation leaves a strip of small triangles between the boundary points and
-//! the interior lattice. Edge collapses remove a vertex of each short edge, edge flips and
+//! the interior lattice. Collapses of short interior edges remove vertices, edge flips and
 //! smoothing then raise the angles again. Every accepted change keeps all triangles
 //! counter-clockwise, every edge at most h long, every area within the limit and the
 //! smallest angle of the changed triangles at least the angle limit (or, where the
-//! refinement could not reach it, no lower than before). Vertices of the outline never
-//! move; vertices the refinement put on a boundary chord may only be removed, along it.
+//! refinement could not reach it, no lower than before). Boundary vertices and edges are
+//! left exactly as refined: the fatigue check reads stresses at the fillets' surface nodes,
+//! whose convergence with h the boundary's resolution governs.
 //!
 //! Angles are compared through the squared sine of a triangle's smallest angle, which is
 //! monotonic because that angle never exceeds 60 degrees.
@@ -19,16 +20,6 @@ const COLLAPSE_FRACTION: f64 = 0.75;
 const MAX_ROUNDS: usize = 10;
 /// Smoothing sweeps after the last round.
 const FINAL_SMOOTHING_SWEEPS: usize = 3;
-
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-enum Role {
-    /// A vertex of the outline polygon.
-    Outline,
-    /// A vertex the refinement put on a boundary chord.
-    OnChord,
-    /// An interior vertex.
-    Interior,
-}
 
 /// The limits every changed triangle keeps.
 #[derive(Clone, Copy, Debug)]
@@ -52,7 +43,8 @@ impl Stars {
 
 struct Triangulation {
     points: Vec<[f64; 2]>,
-    roles: Vec<Role>,
+    /// Whether each vertex is interior (boundary vertices never change).
+    interior: Vec<bool>,
     /// Counter-clockwise corner triples; `None` once removed.
     triangles: Vec<Option<[usize; 3]>>,
     max_edge_squared: f64,
@@ -61,14 +53,9 @@ struct Triangulation {
     min_quality: f64,
 }
 
-/// Improves the triangles (corner coordinates, any orientation) of a region whose outline
-/// polygon has the vertices `outline`.
-pub(super) fn improve(
-    triangles: &[[[f64; 2]; 3]],
-    outline: &[(f64, f64)],
-    limits: Limits,
-) -> Vec<[[f64; 2]; 3]> {
-    let mut mesh = Triangulation::new(triangles, outline, limits);
+/// Improves the triangles (corner coordinates, any orientation) of a region.
+pub(super) fn improve(triangles: &[[[f64; 2]; 3]], limits: Limits) -> Vec<[[f64; 2]; 3]> {
+    let mut mesh = Triangulation::new(triangles, limits);
     let short = COLLAPSE_FRACTION * limits.max_edge;
     for _ in 0..MAX_ROUNDS {
         let collapsed = mesh.collapse_short_edges(short);
@@ -119,23 +106,18 @@ fn sorted(mut v: Vec<usize>) -> Vec<usize> {
 }
 
 impl Triangulation {
-    fn new(triangles: &[[[f64; 2]; 3]], outline: &[(f64, f64)], limits: Limits) -> Self {
+    fn new(triangles: &[[[f64; 2]; 3]], limits: Limits) -> Self {
         let corners = CornerNumbering::of(triangles);
-        let mut roles = vec![Role::Interior; corners.points.len()];
+        let mut interior = vec![true; corners.points.len()];
         for (&(a, b), &count) in &corners.edge_count {
             if count == 1 {
-                roles[a] = Role::OnChord;
-                roles[b] = Role::OnChord;
-            }
-        }
-        for &(x, y) in outline {
-            if let Some(&i) = corners.index.get(&CornerNumbering::key([x, y])) {
-                roles[i] = Role::Outline;
+                interior[a] = false;
+                interior[b] = false;
             }
         }
         Self {
             points: corners.points,
-            roles,
+            interior,
             triangles: corners.triangles.into_iter().map(Some).collect(),
             max_edge_squared: limits.max_edge * limits.max_edge,
             max_area: limits.max_area,
@@ -202,8 +184,9 @@ impl Triangulation {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// One pass over the edges shorter than `short`, shortest first; a vertex takes part in
-    /// at most one collapse per pass. Returns the number of collapses.
+    /// One pass over the edges between interior vertices shorter than `short`, shortest
+    /// first; a vertex takes part in at most one collapse per pass. Returns the number of
+    /// collapses.
     fn collapse_short_edges(&mut self, short: f64) -> usize {
         let stars = self.stars();
         let mut edges: Vec<(f64, usize, usize)> = Vec::new();
@@ -211,10 +194,8 @@ impl Triangulation {
             for k in 0..3 {
                 let (a, b) = (c[k], c[(k + 1) % 3]);
                 let l = length_squared(self.points[a], self.points[b]);
-                // Each interior edge appears twice; keep one copy (a boundary edge once).
-                if l < short * short
-                    && (a < b || !stars.of(a).iter().any(|&t| self.shares(t, b, a)))
-                {
+                // Such an edge lies inside, so it appears twice: keep one copy.
+                if l < short * short && a < b && self.interior[a] && self.interior[b] {
                     edges.push((l, a, b));
                 }
             }
@@ -247,27 +228,17 @@ impl Triangulation {
         self.triangles[t].is_some_and(|c| (0..3).any(|k| c[k] == a && c[(k + 1) % 3] == b))
     }
 
-    /// Merges vertex `removed` into `kept` if the result passes the checks; an interior
-    /// `kept` may move to the edge's midpoint or to the mean of the merged neighbours.
-    /// Returns the triangles that changed.
+    /// Merges interior vertex `removed` into interior vertex `kept` if the result passes the
+    /// checks; `kept` may stay or move to the edge's midpoint or to the mean of the merged
+    /// neighbours. Returns the triangles that changed.
     fn try_collapse(&mut self, removed: usize, kept: usize, stars: &Stars) -> Option<Vec<usize>> {
-        let on_boundary = match self.roles[removed] {
-            Role::Outline => return None,
-            Role::Interior => false,
-            Role::OnChord => true,
-        };
         let shared: Vec<usize> = stars
             .of(removed)
             .iter()
             .copied()
             .filter(|&t| self.corners(t).contains(&kept))
             .collect();
-        // The edge is a boundary edge (one triangle) exactly when `removed` is on the
-        // boundary; a boundary vertex then slides along its chord onto `kept`.
-        if shared.len() != if on_boundary { 1 } else { 2 } {
-            return None;
-        }
-        if on_boundary && !self.slides_along_chord(removed, kept, stars.of(removed)) {
+        if shared.len() != 2 {
             return None;
         }
         // Link condition: the two vertices share no neighbour but the apexes of the shared
@@ -294,22 +265,23 @@ impl Triangulation {
             .worst_quality(stars.of(removed))
             .min(self.worst_quality(stars.of(kept)));
         let (pa, pb) = (self.points[removed], self.points[kept]);
-        let mut targets = vec![pb];
-        if self.roles[kept] == Role::Interior && !on_boundary {
-            targets.push([0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1])]);
-            let ring: Vec<usize> = sorted(
-                removed_ring
-                    .iter()
-                    .chain(&kept_ring)
-                    .copied()
-                    .filter(|&w| w != removed && w != kept)
-                    .collect(),
-            );
-            let n = ring.len() as f64;
-            targets.push(ring.iter().fold([0.0, 0.0], |s, &w| {
-                [s[0] + self.points[w][0] / n, s[1] + self.points[w][1] / n]
-            }));
-        }
+        let ring: Vec<usize> = sorted(
+            removed_ring
+                .iter()
+                .chain(&kept_ring)
+                .copied()
+                .filter(|&w| w != removed && w != kept)
+                .collect(),
+        );
+        let n = ring.len() as f64;
+        let ring_mean = ring.iter().fold([0.0, 0.0], |s, &w| {
+            [s[0] + self.points[w][0] / n, s[1] + self.points[w][1] / n]
+        });
+        let targets = [
+            pb,
+            [0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1])],
+            ring_mean,
+        ];
         let place = |i: usize, target: [f64; 2]| {
             if i == removed || i == kept {
                 target
@@ -331,31 +303,6 @@ impl Triangulation {
         }
         self.points[kept] = target;
         Some(moved)
-    }
-
-    /// Whether boundary vertex `v`'s two boundary neighbours are `kept` and another vertex
-    /// with `v` on the straight line between them, no farther apart than h.
-    fn slides_along_chord(&self, v: usize, kept: usize, star: &[usize]) -> bool {
-        // A boundary neighbour is joined to `v` by one triangle only.
-        let mut around: Vec<usize> = star
-            .iter()
-            .flat_map(|&t| self.corners(t))
-            .filter(|&w| w != v)
-            .collect();
-        around.sort_unstable();
-        let along: Vec<usize> = around
-            .iter()
-            .copied()
-            .filter(|w| around.iter().filter(|x| *x == w).count() == 1)
-            .collect();
-        if along.len() != 2 || !along.contains(&kept) {
-            return false;
-        }
-        let other = if along[0] == kept { along[1] } else { along[0] };
-        let (a, b, p) = (self.points[kept], self.points[other], self.points[v]);
-        let chord_squared = length_squared(a, b);
-        chord_squared <= self.max_edge_squared
-            && (2.0 * signed_area(a, b, p)).abs() <= 1e-9 * chord_squared
     }
 
     /// Flips interior edges where the two new triangles have a larger smallest angle than
@@ -408,7 +355,7 @@ impl Triangulation {
     fn smooth(&mut self) {
         let stars = self.stars();
         for v in 0..self.points.len() {
-            if self.roles[v] != Role::Interior || stars.of(v).is_empty() {
+            if !self.interior[v] || stars.of(v).is_empty() {
                 continue;
             }
             let ring = self.neighbours(v, stars.of(v));
