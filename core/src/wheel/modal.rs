@@ -734,6 +734,30 @@ impl WheelModel {
         })
     }
 
+    /// Whether the next harmonic's lowest eigenvalue may lie above `cut`: the last one had
+    /// no mode below it, or the lowest estimates of the last two, extrapolated linearly
+    /// (an underestimate for the rising, convex lowest-mode families), reach it.
+    fn lowest_may_exceed(
+        solvers: &[Option<HarmonicSolver>],
+        estimates: &[RitzEstimates],
+        cut: f64,
+    ) -> bool {
+        let n = estimates.len();
+        if n >= 1 && solvers[n - 1].is_none() {
+            return true;
+        }
+        if n < 2 {
+            return false;
+        }
+        match (
+            estimates[n - 1].upper.first(),
+            estimates[n - 2].upper.first(),
+        ) {
+            (Some(&last), Some(&before)) => 2.0 * last - before >= cut,
+            _ => false,
+        }
+    }
+
     /// One sweep over the factorized harmonics: one more loose estimate for each whose
     /// highest may lie below `limit` (its lower bound does). Returns whether any was
     /// added, with the time and the Lanczos steps.
@@ -808,8 +832,11 @@ impl WheelModel {
         for n in 0..harmonics {
             // The cut implied by the harmonics so far only falls as more are added, so a
             // harmonic with K - cut M positive definite has nothing below the final cut.
+            // The test costs a factorization, so it is made only where the harmonic's
+            // lowest eigenvalue may lie above the cut: after a harmonic without modes, or
+            // where the two before it extrapolate above the cut.
             let cut = estimated_cut(&estimates);
-            if cut.is_finite() {
+            if cut.is_finite() && Self::lowest_may_exceed(&solvers, &estimates, cut) {
                 let (definite, f) = self.definite_above(n, cut)?;
                 timings.factorization += f;
                 if definite {
@@ -1179,11 +1206,10 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_selected_modes_are_the_lowest_of_the_whole_dense_spectrum() {
-        // The estimate-and-widen passes must find exactly the lowest 30 (pairs counted
-        // twice) of all harmonics' dense spectra, each to the full tolerance.
-        let options = coarse(0.03, 12, ModeSelection::Lowest { count: 30 });
+    /// All harmonics' dense spectra of the small disc (h = 30 mm, n = 0..12), ascending,
+    /// with their harmonic.
+    fn small_disc_dense_spectrum() -> Vec<(f64, u32)> {
+        let options = coarse(0.03, 12, ModeSelection::Lowest { count: 1 });
         let model = WheelModel::new(&small_disc(), &Material::steel(), &options).unwrap();
         let fixed: Vec<bool> = model.free.iter().map(Option::is_none).collect();
         let mut all: Vec<(f64, u32)> = (0..=12)
@@ -1194,24 +1220,25 @@ mod tests {
             })
             .collect();
         all.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut expected = Vec::new();
-        let mut counted = 0;
-        for (f, n) in all {
-            if counted >= 30 {
-                break;
-            }
-            counted += if n == 0 { 1 } else { 2 };
-            expected.push((f, n));
-        }
+        all
+    }
+
+    /// Solves the small disc with `modes` and checks the result against `expected` (dense
+    /// frequency and harmonic, ascending), each to the full tolerance; the highest
+    /// harmonic must be settled by the definiteness test alone, and no harmonic with a
+    /// frequency in `expected` may be.
+    fn assert_selection_is(modes: ModeSelection, expected: &[(f64, u32)]) {
+        let options = coarse(0.03, 12, modes);
+        let model = WheelModel::new(&small_disc(), &Material::steel(), &options).unwrap();
         let solution = model.solve().unwrap();
-        // The highest harmonics are settled by the definiteness test alone.
+        let skipped = &solution.harmonics_without_modes;
+        assert!(skipped.contains(&12), "{skipped:?}");
         assert!(
-            solution.harmonics_without_modes.contains(&12),
-            "{:?}",
-            solution.harmonics_without_modes
+            expected.iter().all(|(_, n)| !skipped.contains(n)),
+            "{skipped:?}"
         );
         assert_eq!(solution.modes.len(), expected.len());
-        for (mode, (f, n)) in solution.modes.iter().zip(&expected) {
+        for (mode, (f, n)) in solution.modes.iter().zip(expected) {
             assert_eq!(
                 mode.nodal_diameters, *n,
                 "{} Hz vs dense {f} Hz",
@@ -1223,6 +1250,37 @@ mod tests {
                 mode.frequency_hz
             );
         }
+    }
+
+    #[test]
+    fn the_selected_modes_are_the_lowest_of_the_whole_dense_spectrum() {
+        // The estimate-and-widen passes must find exactly the lowest 30 (pairs counted
+        // twice) of all harmonics' dense spectra.
+        let mut expected = Vec::new();
+        let mut counted = 0;
+        for (f, n) in small_disc_dense_spectrum() {
+            if counted >= 30 {
+                break;
+            }
+            counted += if n == 0 { 1 } else { 2 };
+            expected.push((f, n));
+        }
+        assert_selection_is(ModeSelection::Lowest { count: 30 }, &expected);
+    }
+
+    #[test]
+    fn the_modes_below_a_limit_are_all_those_of_the_dense_spectrum() {
+        // With a frequency limit the cut is known from the start: every harmonic may be
+        // settled by the definiteness test, none that has a mode below the limit may be.
+        let all = small_disc_dense_spectrum();
+        let limit = 0.5 * (all[24].0 + all[25].0);
+        let expected: Vec<(f64, u32)> = all.into_iter().filter(|(f, _)| *f < limit).collect();
+        assert_selection_is(
+            ModeSelection::Below {
+                frequency_hz: limit,
+            },
+            &expected,
+        );
     }
 
     /// Eq. 2.6 with every mode of harmonics 0..=3 equals the direct solution of
