@@ -1,12 +1,12 @@
 //! Quadratic triangle meshes of cross-sections (thesis 3.5.2.2: quadratic elements, maximum
 //! size h = 7 mm by default). A constrained Delaunay triangulation of the outline is refined
 //! (Ruppert/Chew refinement of the `spade` crate) until no triangle is larger than an
-//! equilateral one of side h and no angle is below the limit; edge collapses, flips and
-//! smoothing (`improve`) then remove the small triangles the refinement leaves along the
-//! boundary within the same limits (the reference wheel at 7 mm: 1530 elements instead of
-//! 1831). Mid-side nodes are added and those on curved boundaries, like every boundary
-//! vertex of an arc, are moved onto the arc, so the 6-node elements follow the true
-//! boundary.
+//! equilateral one of side h and no angle is below the limit; collapses of interior edges,
+//! flips and smoothing (`improve`) then remove small triangles the refinement leaves near
+//! the boundary, within the same limits and with the boundary untouched (the reference
+//! wheel at 7 mm: 1641 elements instead of 1831). Mid-side nodes are added and those on
+//! curved boundaries, like every boundary vertex of an arc, are moved onto the arc, so the
+//! 6-node elements follow the true boundary.
 //!
 //! Node order of an element: corners 0, 1, 2 counter-clockwise, then the mid-side nodes of
 //! edges 0-1, 1-2 and 2-0.
@@ -26,8 +26,8 @@ pub struct MeshOptions {
     pub max_element_size: f64,
     /// Smallest angle the refinement aims for [degrees]; at most 30.
     pub min_angle_deg: f64,
-    /// Remove the refinement's small boundary triangles (`improve`). The pass does not
-    /// keep the mirror symmetry a symmetric outline's mesh nearly has.
+    /// Remove small triangles the refinement leaves near the boundary (`improve`). The
+    /// pass does not keep the mirror symmetry a symmetric outline's mesh nearly has.
     pub improve: bool,
 }
 
