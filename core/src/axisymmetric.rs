@@ -132,11 +132,18 @@ pub fn element_parts(mesh: &Mesh, e: usize, material: &Material) -> ElementParts
         let (shape, r, det) = (mapped.shape, mapped.point[1], mapped.jacobian);
         let w = weight * det.abs() * r;
         let (b0, b1) = strain_matrices(&mapped);
+        // D B, column by column over the (at most three) nonzero strain rows of each
+        // column of B; the terms are summed in the same order as over all six rows.
         let product = |b: &[[f64; 18]; 6]| {
             let mut db = [[0.0; 18]; 6];
-            for i in 0..6 {
-                for j in 0..18 {
-                    db[i][j] = (0..6).map(|q| d[i][q] * b[q][j]).sum();
+            for j in 0..18 {
+                for q in 0..6 {
+                    let bqj = b[q][j];
+                    if bqj != 0.0 {
+                        for (row, d_row) in db.iter_mut().zip(&d) {
+                            row[j] += d_row[q] * bqj;
+                        }
+                    }
                 }
             }
             db

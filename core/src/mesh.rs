@@ -297,20 +297,43 @@ impl Mesh {
     }
 }
 
+/// The offset from the point of piece `i` (from `points[i]` to the next point) nearest
+/// to `p`, to `p`.
+fn offset_from_piece(p: (f64, f64), points: &[(f64, f64)], i: usize) -> (f64, f64) {
+    let (a, b) = (points[i], points[(i + 1) % points.len()]);
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let t = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+    (p.0 - a.0 - t * dx, p.1 - a.1 - t * dy)
+}
+
 /// The nearest boundary piece to `p`: its index and distance.
 fn nearest_piece(p: (f64, f64), points: &[(f64, f64)]) -> (usize, f64) {
-    let n = points.len();
     let mut best = (0, f64::INFINITY);
-    for i in 0..n {
-        let (a, b) = (points[i], points[(i + 1) % n]);
-        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-        let t = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
-        let d = (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy);
+    // Pieces clearly farther than the best so far (squared length above its square by far
+    // more than rounding) are passed over without the (slow) exact hypot.
+    let mut clearly_farther = f64::INFINITY;
+    for i in 0..points.len() {
+        let (x, y) = offset_from_piece(p, points, i);
+        if x * x + y * y > clearly_farther {
+            continue;
+        }
+        let d = x.hypot(y);
         if d < best.1 {
             best = (i, d);
+            clearly_farther = (d * (1.0 + 1e-9)).powi(2);
         }
     }
     best
+}
+
+/// Whether `p` lies at least `distance` from every boundary piece (squared lengths, no
+/// square roots: the lattice seeds ask this for every lattice point).
+fn clear_of_boundary(p: (f64, f64), points: &[(f64, f64)], distance: f64) -> bool {
+    let limit = distance * distance;
+    (0..points.len()).all(|i| {
+        let (x, y) = offset_from_piece(p, points, i);
+        x * x + y * y >= limit
+    })
 }
 
 /// Meshes the region inside `outline`.
@@ -396,7 +419,7 @@ fn lattice_seeds(points: &[(f64, f64)], spacing: f64) -> Vec<(f64, f64)> {
         let offset = if k % 2 == 1 { 0.5 * spacing } else { 0.0 };
         for j in 0..columns {
             let x = x0 + offset + spacing * j as f64;
-            if inside_polygon((x, y), points) && nearest_piece((x, y), points).1 >= 0.5 * spacing {
+            if inside_polygon((x, y), points) && clear_of_boundary((x, y), points, 0.5 * spacing) {
                 seeds.push((x, y));
             }
         }

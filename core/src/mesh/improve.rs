@@ -309,6 +309,12 @@ impl Triangulation {
     /// the two old ones. Returns the number of flips.
     fn flip_edges(&mut self) -> usize {
         let stars = self.stars();
+        // The quality of every triangle the pass has not changed (the points stay put).
+        let qualities: Vec<f64> = self
+            .triangles
+            .iter()
+            .map(|c| c.map_or(0.0, |c| self.quality_of(c)))
+            .collect();
         let mut touched = vec![false; self.triangles.len()];
         let mut flips = 0;
         for t in 0..self.triangles.len() {
@@ -332,7 +338,7 @@ impl Triangulation {
                     .find(|&w| w != a && w != b)
                     .expect("triangle apex");
                 let new = [[apex, a, d], [d, b, apex]];
-                let before = self.quality_of(c).min(self.quality_of(other));
+                let before = qualities[t].min(qualities[u]);
                 let after = self.quality_of(new[0]).min(self.quality_of(new[1]));
                 if after > before * (1.0 + 1e-9)
                     && new

@@ -113,14 +113,19 @@ impl SymmetricPattern {
         free: &[Option<usize>],
     ) -> Result<Self, SparseError> {
         let dim = free.iter().flatten().count();
-        let element_free: Vec<Vec<Option<usize>>> = (0..elements)
-            .map(|e| element_dofs(e).into_iter().map(|d| free[d]).collect())
-            .collect();
+        // Free index of each element's local dofs, element after element.
+        let mut element_free: Vec<Option<usize>> = Vec::with_capacity(elements * local);
+        for e in 0..elements {
+            let dofs = element_dofs(e);
+            debug_assert_eq!(dofs.len(), local);
+            element_free.extend(dofs.into_iter().map(|d| free[d]));
+        }
+        let element_free = |e: usize| &element_free[e * local..(e + 1) * local];
         // The elements of every free dof (compressed), then each column's rows (the free
         // dofs at or below it in those elements), gathered in one reused buffer.
         let mut start = vec![0usize; dim + 1];
-        for dofs in &element_free {
-            for &a in dofs.iter().flatten() {
+        for e in 0..elements {
+            for &a in element_free(e).iter().flatten() {
                 start[a + 1] += 1;
             }
         }
@@ -129,8 +134,8 @@ impl SymmetricPattern {
         }
         let mut filled = start.clone();
         let mut incident = vec![0usize; start[dim]];
-        for (e, dofs) in element_free.iter().enumerate() {
-            for &a in dofs.iter().flatten() {
+        for e in 0..elements {
+            for &a in element_free(e).iter().flatten() {
                 incident[filled[a]] = e;
                 filled[a] += 1;
             }
@@ -139,36 +144,55 @@ impl SymmetricPattern {
         let mut row_idx = Vec::new();
         col_ptr.push(0);
         let mut rows = Vec::new();
+        let mut scatter = vec![NONE; elements * local * local];
+        // Storage position of each row in the current column (valid for its rows only),
+        // and the last column that listed each row (duplicates skipped before the sort).
+        let mut position_in_column = vec![0u32; dim];
+        let mut listed_in = vec![usize::MAX; dim];
         for column in 0..dim {
+            let elements_here = &incident[start[column]..start[column + 1]];
             rows.clear();
-            for &e in &incident[start[column]..start[column + 1]] {
-                rows.extend(element_free[e].iter().flatten().filter(|&&a| a >= column));
+            for &e in elements_here {
+                for &a in element_free(e).iter().flatten() {
+                    if a >= column && listed_in[a] != column {
+                        listed_in[a] = column;
+                        rows.push(a);
+                    }
+                }
             }
             rows.sort_unstable();
-            rows.dedup();
+            let first = row_idx.len();
+            if first + rows.len() >= NONE as usize {
+                return Err(SparseError::TooLarge(first + rows.len()));
+            }
+            for (k, &row) in rows.iter().enumerate() {
+                position_in_column[row] = (first + k) as u32;
+            }
             row_idx.extend_from_slice(&rows);
             col_ptr.push(row_idx.len());
-        }
-        if row_idx.len() >= NONE as usize {
-            return Err(SparseError::TooLarge(row_idx.len()));
+            // Every local pair (i, j) of these elements whose column dof j is this column
+            // and whose row dof i lies at or below it.
+            for &e in elements_here {
+                let dofs = element_free(e);
+                for (j, b) in dofs.iter().enumerate() {
+                    if *b != Some(column) {
+                        continue;
+                    }
+                    for (i, a) in dofs.iter().enumerate() {
+                        if let Some(a) = *a
+                            && a >= column
+                        {
+                            scatter[e * local * local + i * local + j] = position_in_column[a];
+                        }
+                    }
+                }
+            }
         }
         let position = |row: usize, col: usize| -> usize {
             let start = col_ptr[col];
             let slice = &row_idx[start..col_ptr[col + 1]];
             start + slice.binary_search(&row).expect("entry is in the pattern")
         };
-        let mut scatter = vec![NONE; elements * local * local];
-        for (e, dofs) in element_free.iter().enumerate() {
-            for (i, a) in dofs.iter().enumerate() {
-                for (j, b) in dofs.iter().enumerate() {
-                    if let (Some(a), Some(b)) = (*a, *b)
-                        && a >= b
-                    {
-                        scatter[e * local * local + i * local + j] = position(a, b) as u32;
-                    }
-                }
-            }
-        }
         let diagonal = (0..dim).map(|c| position(c, c)).collect();
         let symbolic = SymbolicSparseColMat::new_checked(dim, dim, col_ptr, None, row_idx);
         Ok(Self {
@@ -195,13 +219,21 @@ impl SymmetricPattern {
         vec![0.0; self.nnz()]
     }
 
-    /// Adds element `e`'s matrix (row-major, `local x local`) into `values`.
-    pub fn add_element(&self, values: &mut [f64], e: usize, matrix: &[f64]) {
+    /// Adds element `e`'s matrices (row-major, `local x local`) into matrices with this
+    /// pattern, `matrices[k]` into `values[k]`, in one pass over the element's scatter map.
+    pub fn add_element<const K: usize>(
+        &self,
+        mut values: [&mut [f64]; K],
+        e: usize,
+        matrices: [&[f64]; K],
+    ) {
         let n = self.local;
         let map = &self.scatter[e * n * n..(e + 1) * n * n];
         for (k, &position) in map.iter().enumerate() {
             if position != NONE {
-                values[position as usize] += matrix[k];
+                for (target, matrix) in values.iter_mut().zip(&matrices) {
+                    target[position as usize] += matrix[k];
+                }
             }
         }
     }
@@ -691,7 +723,7 @@ mod tests {
         let pattern = SymmetricPattern::new(n, 2, |e| vec![e, e + 1], &free).unwrap();
         let mut values = pattern.zeros();
         for e in 0..n {
-            pattern.add_element(&mut values, e, &[1.0, -1.0, -1.0, 1.0]);
+            pattern.add_element([&mut values], e, [&[1.0, -1.0, -1.0, 1.0]]);
         }
         (pattern, values)
     }
@@ -804,7 +836,7 @@ mod tests {
         let mut values = pattern.zeros();
         for e in 0..mesh.elements.len() {
             let matrix = expanded_element(&scalar_element(mesh, e), components);
-            pattern.add_element(&mut values, e, &matrix);
+            pattern.add_element([&mut values], e, [&matrix]);
         }
         (pattern, values)
     }

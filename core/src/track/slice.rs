@@ -137,9 +137,11 @@ impl RailSlice {
         let mut k1_skew = pattern.zeros();
         for e in 0..mesh.elements.len() {
             let parts = element_parts(&mesh, e, material);
-            pattern.add_element(&mut k0, e, &parts.k0);
-            pattern.add_element(&mut k2, e, &parts.k2);
-            pattern.add_element(&mut m0, e, &parts.m0);
+            pattern.add_element(
+                [&mut k0, &mut k2, &mut m0],
+                e,
+                [&parts.k0, &parts.k2, &parts.m0],
+            );
             let mut sym = [0.0; ELEMENT_DOFS * ELEMENT_DOFS];
             let mut skew = [0.0; ELEMENT_DOFS * ELEMENT_DOFS];
             for i in 0..ELEMENT_DOFS {
@@ -157,8 +159,7 @@ impl RailSlice {
                     };
                 }
             }
-            pattern.add_element(&mut k1_sym, e, &sym);
-            pattern.add_element(&mut k1_skew, e, &skew);
+            pattern.add_element([&mut k1_sym, &mut k1_skew], e, [&sym, &skew]);
         }
         let boundary = mesh.boundary_edges();
         let (pad_matrix, pad_distribution, foot_width) = pad_layer(&mesh, &pattern, &boundary)?;
@@ -430,7 +431,7 @@ fn pad_layer(
                 }
                 distributions[slot][NODE_DOFS * edge[a] + d] += n[a] / foot_width;
             }
-            pattern.add_element(&mut matrices[slot], element, &block);
+            pattern.add_element([&mut matrices[slot]], element, [&block]);
         }
     }
     Ok((matrices, distributions, foot_width))

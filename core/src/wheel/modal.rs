@@ -546,10 +546,17 @@ impl WheelModel {
         let mut scalar_masses = Vec::with_capacity(mesh.elements.len());
         for e in 0..mesh.elements.len() {
             let parts = element_parts(&mesh, e, material);
-            pattern.add_element(&mut k_parts[0], e, parts.k0.as_flattened());
-            pattern.add_element(&mut k_parts[1], e, parts.k1.as_flattened());
-            pattern.add_element(&mut k_parts[2], e, parts.k2.as_flattened());
-            pattern.add_element(&mut mass, e, parts.m.as_flattened());
+            let [k0, k1, k2] = &mut k_parts;
+            pattern.add_element(
+                [k0, k1, k2, &mut mass],
+                e,
+                [
+                    parts.k0.as_flattened(),
+                    parts.k1.as_flattened(),
+                    parts.k2.as_flattened(),
+                    parts.m.as_flattened(),
+                ],
+            );
             // The radial component's block: the same for the other two.
             scalar_masses.push(
                 (0..36)
