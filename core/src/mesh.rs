@@ -845,4 +845,50 @@ mod tests {
             );
         }
     }
+
+    #[test]
+    fn boundary_distances_match_the_plain_search_over_every_piece() {
+        // The reference wheel's outline as the mesher sees it (pieces of at most 7 mm).
+        let section = crate::wheel::WheelTemplate::default()
+            .build(&crate::wheel::WheelGenes::REFERENCE)
+            .unwrap();
+        let (points, _) = section.outline.discretise(0.007, 30f64.to_radians(), true);
+        let plain = |p: (f64, f64)| {
+            (0..points.len())
+                .map(|i| {
+                    let (x, y) = offset_from_piece(p, &points, i);
+                    (i, x.hypot(y))
+                })
+                .fold(
+                    (0, f64::INFINITY),
+                    |best, d| if d.1 < best.1 { d } else { best },
+                )
+        };
+        let (mut checked, mut near) = (0, 0);
+        for i in 0..120 {
+            for j in 0..120 {
+                // A grid over the section's bounding box, off the lattice of the seeds.
+                let p = (
+                    -0.01 + 0.155 * f64::from(i) / 119.0,
+                    0.055 + 0.44 * f64::from(j) / 119.0,
+                );
+                let (piece, distance) = nearest_piece(p, &points);
+                assert_eq!((piece, distance), plain(p), "at {p:?}");
+                for gap in [0.002, 0.0035, 0.007] {
+                    assert_eq!(
+                        clear_of_boundary(p, &points, gap),
+                        distance >= gap,
+                        "at {p:?}"
+                    );
+                    near += usize::from(distance < gap);
+                }
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 14_400);
+        assert!(
+            near > 500,
+            "the grid should come close to the boundary ({near})"
+        );
+    }
 }
