@@ -17,7 +17,7 @@ fn report(section: &WheelSection, h: f64) {
         max_element_size: h,
         ..ModalOptions::default()
     };
-    let mut samples: Vec<(f64, StageTimings, usize)> = Vec::new();
+    let mut samples: Vec<(f64, StageTimings, usize, usize)> = Vec::new();
     let mut size = (0, 0, 0, 0, 0);
     for _ in 0..RUNS {
         let start = Instant::now();
@@ -31,10 +31,15 @@ fn report(section: &WheelSection, h: f64) {
             model.nonzeros(),
             model.factor_nonzeros(),
         );
-        samples.push((total, solution.timings, solution.solves));
+        samples.push((
+            total,
+            solution.timings,
+            solution.solves,
+            solution.factorizations,
+        ));
     }
     samples.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let (total, t, solves) = samples[RUNS / 2];
+    let (total, t, solves, factorizations) = samples[RUNS / 2];
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     println!(
         "reference wheel, h = {} mm: {} elements, {} nodes, {} free dofs, {} entries in K (lower), {} in L",
@@ -46,7 +51,7 @@ fn report(section: &WheelSection, h: f64) {
         size.4
     );
     println!(
-        "  median of {RUNS}: total {total:.1} ms = mesh {:.1} + assembly {:.1} + factorization {:.1} + eigen-solve {:.1} + identification {:.1} ms; {solves} shifted solves",
+        "  median of {RUNS}: total {total:.1} ms = mesh {:.1} + assembly {:.1} + factorization {:.1} + eigen-solve {:.1} + identification {:.1} ms; {factorizations} factorizations, {solves} shifted solves",
         ms(t.mesh),
         ms(t.assembly),
         ms(t.factorization),

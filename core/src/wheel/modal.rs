@@ -418,8 +418,11 @@ pub struct ModalSolution {
     pub timings: StageTimings,
     /// Lanczos steps (shifted solves) in all.
     pub solves: usize,
+    /// Numeric factorizations: one per harmonic with modes, plus the definiteness tests.
+    pub factorizations: usize,
     /// Harmonics shown to have no mode below the cut without an eigen-solve: their
-    /// `K_n - cut M` is positive definite.
+    /// `K_n - cut M` is positive definite (tested one by one, or several at once through
+    /// the tangent bound of `definite_through`).
     pub harmonics_without_modes: Vec<u32>,
 }
 
@@ -641,10 +644,15 @@ impl WheelModel {
     /// scales both matrices, see `HarmonicPencil`).
     fn shifted_stiffness(&self, harmonic: u32, shift: f64) -> Vec<f64> {
         let n = f64::from(harmonic);
+        self.combination(harmonic, n, n * n, shift)
+    }
+
+    /// The entries of `c_n (K0 + a K1 + b K2 - shift M)` on the pattern.
+    fn combination(&self, harmonic: u32, a: f64, b: f64, shift: f64) -> Vec<f64> {
         let c = crate::axisymmetric::circumferential_factor(harmonic);
         (0..self.mass.len())
             .map(|p| {
-                c * (self.k_parts[0][p] + n * self.k_parts[1][p] + n * n * self.k_parts[2][p]
+                c * (self.k_parts[0][p] + a * self.k_parts[1][p] + b * self.k_parts[2][p]
                     - shift * self.mass[p])
             })
             .collect()
@@ -674,6 +682,34 @@ impl WheelModel {
         let start = Instant::now();
         let shifted = self.shifted_stiffness(harmonic, shift);
         match self.pattern.factorize(&self.analysis, &shifted) {
+            Ok(_) => Ok((true, start.elapsed())),
+            Err(SparseError::NotPositiveDefinite) => Ok((false, start.elapsed())),
+            Err(other) => Err(other.into()),
+        }
+    }
+
+    /// Given that `K_n - shift M` is positive definite (`n = first`), whether every harmonic
+    /// up to `last` has no eigenvalue below `shift` either, shown with one factorization
+    /// instead of one per harmonic. For any x, x^T (K_t - shift M) x = x^T (K0 + t K1 +
+    /// t^2 K2 - shift M) x is convex in t (K2 = int B1^T D B1 is positive semidefinite), so
+    /// it lies above its tangent at t = n, which is linear in t: positive at t = n by the
+    /// premise, and positive at t = last where the tangent is
+    /// `K0 + last K1 + (2 n last - n^2) K2 - shift M = K_last - (last - n)^2 K2 - shift M`.
+    /// If that matrix is positive definite, the tangent is positive on [n, last] and so is
+    /// every K_t - shift M in between (Sylvester's law of inertia then rules out modes
+    /// below `shift`). The bound is weaker than `K_last - shift M` itself, so a `false` only
+    /// means the harmonics have to be tested one by one. Returns the time taken as well.
+    fn definite_through(
+        &self,
+        first: u32,
+        last: u32,
+        shift: f64,
+    ) -> Result<(bool, Duration), ModalError> {
+        debug_assert!(last > first);
+        let start = Instant::now();
+        let (n, m) = (f64::from(first), f64::from(last));
+        let tangent = self.combination(last, m, 2.0 * n * m - n * n, shift);
+        match self.pattern.factorize(&self.analysis, &tangent) {
             Ok(_) => Ok((true, start.elapsed())),
             Err(SparseError::NotPositiveDefinite) => Ok((false, start.elapsed())),
             Err(other) => Err(other.into()),
@@ -817,11 +853,13 @@ impl WheelModel {
     /// that may lie below the cut, converged to the full tolerance. Once the harmonics
     /// so far imply a cut, a harmonic whose `K_n - cut M` has a Cholesky factor is left
     /// out without any eigen-solve (by Sylvester's law of inertia none of its eigenvalues
-    /// lies below the cut); on the reference wheel these are n = 8..12, a third of the
-    /// Lanczos steps before.
+    /// lies below the cut), and one more factorization, of the tangent bound of
+    /// [`Self::definite_through`], usually settles all the harmonics above it; on the
+    /// reference wheel these are n = 8..12 (two factorizations for the five).
     pub fn solve_keeping_factors(&self) -> Result<(ModalSolution, Factorizations), ModalError> {
         let mut timings = self.timings;
         let mut solves = 0;
+        let mut factorizations = 0;
         let harmonics = self.options.max_harmonic + 1;
         let weight = |n: u32| if n == 0 { 1 } else { 2 };
         let estimated_cut = |estimates: &[RitzEstimates]| {
@@ -836,6 +874,13 @@ impl WheelModel {
         // `None`: a harmonic shown to have no eigenvalue below the cut.
         let mut solvers: Vec<Option<HarmonicSolver>> = Vec::with_capacity(harmonics as usize);
         let mut estimates: Vec<RitzEstimates> = Vec::with_capacity(harmonics as usize);
+        let no_estimates = || RitzEstimates {
+            upper: Vec::new(),
+            lower: Vec::new(),
+        };
+        // The tangent bound over the remaining harmonics is tried once (a failed try costs
+        // one factorization, then the harmonics are tested one by one).
+        let mut range_tried = false;
         for n in 0..harmonics {
             // The cut implied by the harmonics so far only falls as more are added, so a
             // harmonic with K - cut M positive definite has nothing below the final cut.
@@ -846,18 +891,31 @@ impl WheelModel {
             if cut.is_finite() && Self::lowest_may_exceed(&solvers, &estimates, cut) {
                 let (definite, f) = self.definite_above(n, cut)?;
                 timings.factorization += f;
+                factorizations += 1;
                 if definite {
                     solvers.push(None);
-                    estimates.push(RitzEstimates {
-                        upper: Vec::new(),
-                        lower: Vec::new(),
-                    });
+                    estimates.push(no_estimates());
+                    // At least two harmonics left: one factorization may settle them all.
+                    if !range_tried && n + 2 < harmonics {
+                        range_tried = true;
+                        let (all, f) = self.definite_through(n, harmonics - 1, cut)?;
+                        timings.factorization += f;
+                        factorizations += 1;
+                        if all {
+                            for _ in n + 1..harmonics {
+                                solvers.push(None);
+                                estimates.push(no_estimates());
+                            }
+                            break;
+                        }
+                    }
                     continue;
                 }
             }
             let (mut solver, f) = self.harmonic_solver(n)?;
             let (estimate, e, steps) = self.estimate(&mut solver, initial)?;
             timings.factorization += f;
+            factorizations += 1;
             timings.eigensolve += e;
             solves += steps;
             let newest_lowest = estimate.upper.first().copied().unwrap_or(f64::INFINITY);
@@ -945,6 +1003,7 @@ impl WheelModel {
                 shapes,
                 timings,
                 solves,
+                factorizations,
                 harmonics_without_modes: (0..harmonics)
                     .filter(|&n| solvers[n as usize].is_none())
                     .collect(),
@@ -1230,6 +1289,56 @@ mod tests {
         all
     }
 
+    #[test]
+    fn the_tangent_bound_never_clears_a_harmonic_with_a_mode_below_the_shift() {
+        // `definite_through(n, last, shift)` may only say yes when no harmonic in
+        // (n, last] has an eigenvalue below the shift (dense spectra, every harmonic of
+        // the small disc); it must also say yes somewhere, or it would save nothing.
+        let options = coarse(0.03, 12, ModeSelection::Lowest { count: 1 });
+        let model = WheelModel::new(&small_disc(), &Material::steel(), &options).unwrap();
+        let spectrum = small_disc_dense_spectrum();
+        let lowest: Vec<f64> = (0..=12u32)
+            .map(|n| {
+                let f = spectrum
+                    .iter()
+                    .filter(|&&(_, m)| m == n)
+                    .map(|&(f, _)| f)
+                    .fold(f64::INFINITY, f64::min);
+                (2.0 * PI * f).powi(2)
+            })
+            .collect();
+        let (mut cleared, mut refused) = (0, 0);
+        for first in 0..=10u32 {
+            for last in first + 2..=12u32 {
+                let floor = lowest[first as usize..=last as usize]
+                    .iter()
+                    .fold(f64::INFINITY, |a, &b| a.min(b));
+                // Below every lowest eigenvalue of the range, and just above the lowest.
+                for shift in [0.5 * floor, 0.9 * floor, 1.001 * floor] {
+                    let (premise, _) = model.definite_above(first, shift).unwrap();
+                    if !premise {
+                        continue;
+                    }
+                    let (all, _) = model.definite_through(first, last, shift).unwrap();
+                    let truly = floor > shift;
+                    assert!(!all || truly, "n = {first}..{last}, shift {shift:e}");
+                    if all {
+                        cleared += 1;
+                    } else if !truly {
+                        refused += 1;
+                    }
+                }
+            }
+        }
+        // 51 and 11 when written; the refusals come from n = 0, whose lowest mode lies above
+        // harmonic 1's.
+        assert!(cleared >= 40, "the bound cleared only {cleared} ranges");
+        assert!(
+            refused >= 5,
+            "only {refused} ranges with a mode below the shift were tested"
+        );
+    }
+
     /// Solves the small disc with `modes` and checks the result against `expected` (dense
     /// frequency and harmonic, ascending), each to the full tolerance; the highest
     /// harmonic must be settled by the definiteness test alone, and no harmonic with a
@@ -1450,6 +1559,10 @@ mod tests {
         // 48 modes, or 49 when the 48th is the first of a pair (pairs are kept whole).
         let count: usize = solution.modes.iter().map(|m| m.multiplicity).sum();
         assert!(count == 48 || count == 49, "{count}");
+        // Harmonics 8..12 have nothing below the cut: one definiteness test for n = 8 and
+        // one tangent bound for 9..12, besides the eight harmonics with modes.
+        assert_eq!(solution.harmonics_without_modes, vec![8, 9, 10, 11, 12]);
+        assert_eq!(solution.factorizations, 10);
         assert!(
             solution
                 .modes
