@@ -864,7 +864,7 @@ mod tests {
                     |best, d| if d.1 < best.1 { d } else { best },
                 )
         };
-        let (mut checked, mut near) = (0, 0);
+        let mut near = 0;
         for i in 0..120 {
             for j in 0..120 {
                 // A grid over the section's bounding box, off the lattice of the seeds.
@@ -882,10 +882,8 @@ mod tests {
                     );
                     near += usize::from(distance < gap);
                 }
-                checked += 1;
             }
         }
-        assert_eq!(checked, 14_400);
         assert!(
             near > 500,
             "the grid should come close to the boundary ({near})"
