@@ -452,6 +452,7 @@ fn track_command_runs_the_deformable_model_on_an_outline_file() {
         "track_decay.csv",
         "track_waves.csv",
         "track_section_receptance.csv",
+        "track_lateral_twist.csv",
         "track_receptance.svg",
     ] {
         assert!(out.join(file).is_file(), "{file} missing");

@@ -84,8 +84,9 @@ enum Command {
     /// Benchmark the dispatch of trivial jobs through the workers on the network.
     BenchDispatch(bench::BenchArgs),
     /// Track receptances and decay rates as CSV and SVG (Timoshenko beam, or the deformable
-    /// cross-section model with `model = "deformable"`, which also writes its waves and its
-    /// section receptances beside the beam's of the same config).
+    /// cross-section model with `model = "deformable"`, which also writes its waves, its
+    /// section receptances beside the beam's of the same config, and the head's lateral
+    /// receptance and twist beside the lateral-torsional beam's).
     Track {
         /// Track config (TOML; default: the thesis's Table 4.2 track, see
         /// `quietwheel-master default-track-config`).

@@ -249,18 +249,27 @@ pub fn write_track_report(
 const WAVES_PER_BAND: usize = 12;
 
 /// The deformable model's waves at the one-third-octave band centres inside `grid`:
-/// wavenumber, decay rate per wave and the contact-point shape amplitudes; and its
-/// section receptances (the beam's degree of freedom) beside the Timoshenko beam's.
+/// wavenumber, decay rate per wave and the contact-point shape amplitudes; its section
+/// receptances (the beam's degree of freedom) beside the Timoshenko beam's and the
+/// lateral-torsional beam's; and the head's lateral motion (receptance, twist) beside the
+/// lateral-torsional beam's.
 fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()> {
     use quietwheel_core::track::deformable::DeformableTrack;
+    use quietwheel_core::track::lateral_torsional::LateralTorsionalBeam;
     use quietwheel_core::track::timoshenko::TimoshenkoTrack;
     let beam = TimoshenkoTrack::new(config)?;
     let mut section_csv = String::from(
-        "band_centre_hz,section_vertical_db,timoshenko_vertical_db,section_lateral_db,timoshenko_lateral_db\n",
+        "band_centre_hz,section_vertical_db,timoshenko_vertical_db,section_lateral_db,timoshenko_lateral_db,lateral_torsional_lateral_db\n",
+    );
+    let mut heads: [Vec<(f64, f64)>; 3] = Default::default();
+    let mut twist_csv = String::from(
+        "band_centre_hz,head_lateral_db,lateral_torsional_head_lateral_db,timoshenko_lateral_db,twist_db_re_1_rad_per_n,lateral_torsional_twist_db_re_1_rad_per_n\n",
     );
     let (min, max) = (grid[0], grid[grid.len() - 1]);
     let outline = config.rail_section()?;
     let model = DeformableTrack::new(config, &outline, &config.deformable)?;
+    let twisting = LateralTorsionalBeam::of_rail(config, &model.slice)?;
+    let head_height = model.slice.contact_height();
     let mut csv = String::from(
         "band_centre_hz,wave,wavenumber_re_rad_per_m,wavenumber_im_rad_per_m,decay_db_per_m,vertical_amplitude_m_per_n,lateral_amplitude_m_per_n\n",
     );
@@ -272,13 +281,32 @@ fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()
         let waves = model.solve(centre)?;
         let section = model.section_receptance(centre)?;
         let point = beam.receptance(centre);
+        let omega = 2.0 * std::f64::consts::PI * centre;
         let _ = writeln!(
             section_csv,
-            "{centre:.2},{},{},{},{}",
+            "{centre:.2},{},{},{},{},{}",
             db(section.vertical),
             db(point.vertical),
             db(section.lateral),
             db(point.lateral),
+            db(twisting.section_receptance(omega)),
+        );
+        let head = model.lateral_head_motion(centre)?;
+        let twisting_head = twisting.head_motion(omega, head_height);
+        for (curve, h) in heads
+            .iter_mut()
+            .zip([head.head, twisting_head.head, point.lateral])
+        {
+            curve.push((centre, db(h)));
+        }
+        let _ = writeln!(
+            twist_csv,
+            "{centre:.2},{},{},{},{},{}",
+            db(head.head),
+            db(twisting_head.head),
+            db(point.lateral),
+            db(head.twist),
+            db(twisting_head.twist),
         );
         let mut order: Vec<usize> = (0..waves.wavenumbers.len()).collect();
         order.sort_by(|&a, &b| waves.decay_db_per_m(a).total_cmp(&waves.decay_db_per_m(b)));
@@ -298,6 +326,30 @@ fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()
     }
     write_atomic(dir, "track_waves.csv", csv.as_bytes())?;
     write_atomic(dir, "track_section_receptance.csv", section_csv.as_bytes())?;
+    write_atomic(dir, "track_lateral_twist.csv", twist_csv.as_bytes())?;
+    let [deformable, lateral_torsional, timoshenko] = heads;
+    let chart = LineChart {
+        title: "Lateral rail receptance at the head, one-third-octave band centres".into(),
+        x_label: "frequency [Hz]".into(),
+        y_label: "|H| [dB re 1 m/N]".into(),
+        log_x: true,
+        scatter: false,
+        series: vec![
+            Series {
+                name: "deformable cross-section".into(),
+                points: deformable,
+            },
+            Series {
+                name: "beam bending and twisting".into(),
+                points: lateral_torsional,
+            },
+            Series {
+                name: "lateral Timoshenko beam".into(),
+                points: timoshenko,
+            },
+        ],
+    };
+    write_atomic(dir, "track_lateral_twist.svg", chart.to_svg().as_bytes())?;
     Ok(())
 }
 

@@ -179,6 +179,8 @@ struct ReducedSlice {
     contact: [Vec<f64>; 2],
     /// The section loads of [`WaveSolution::section_receptance`], vertical and lateral.
     section: [Vec<f64>; 2],
+    /// The least-squares rotation read-out of [`RailSlice::twist_load`].
+    twist: Vec<f64>,
 }
 
 /// The deformable track, ready to be solved at any frequency.
@@ -246,6 +248,46 @@ impl Waves {
             cross: receptance_of(0, 1),
         };
         (amplitude, projected, receptance)
+    }
+
+    /// The responses read with the reduced vectors `reads` to the reduced load `load`.
+    fn read<const N: usize>(&self, load: &[f64], reads: [&[f64]; N]) -> [Complex64; N] {
+        let m = self.shapes.nrows();
+        let load = Mat::<c64>::from_fn(m, 1, |i, _| c64::from(load[i]));
+        let amplitude = self.force.solve(&load);
+        reads.map(|g| {
+            (0..self.shapes.ncols())
+                .map(|n| {
+                    let shape: c64 = (0..m).map(|i| g[i] * self.shapes[(i, n)]).sum();
+                    shape * amplitude[(n, 0)]
+                })
+                .sum()
+        })
+    }
+}
+
+/// The lateral motion of the loaded section per unit lateral force at the head [m/N, rad/N].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SectionMotion {
+    /// Lateral displacement of the head at the load.
+    pub head: Complex64,
+    /// Mass-weighted mean lateral displacement of the section.
+    pub mean: Complex64,
+    /// Rotation of the section (counter-clockwise positive, x lateral, y up).
+    pub twist: Complex64,
+    /// Height of the load point above the centroid [m].
+    pub head_above_centroid: f64,
+}
+
+impl SectionMotion {
+    /// The head's lateral displacement if the section moved rigidly.
+    pub fn rigid_head(&self) -> Complex64 {
+        self.mean - self.twist * self.head_above_centroid
+    }
+
+    /// What the section's distortion adds at the head.
+    pub fn distortion(&self) -> Complex64 {
+        self.head - self.rigid_head()
     }
 }
 
@@ -413,6 +455,25 @@ impl DeformableTrack {
     pub fn section_receptance(&self, frequency_hz: f64) -> Result<RailReceptance, DeformableError> {
         let waves = self.waves(frequency_hz)?;
         Ok(waves.response(&self.reduced.section).2)
+    }
+
+    /// The lateral motion of the section under a unit lateral force at the contact, split
+    /// into the rigid motion of the section (its mass-weighted mean displacement and
+    /// least-squares twist) and what is left at the head, the section's distortion.
+    pub fn lateral_head_motion(&self, frequency_hz: f64) -> Result<SectionMotion, DeformableError> {
+        let waves = self.waves(frequency_hz)?;
+        let r = &self.reduced;
+        let lateral = force_index(Direction::Lateral);
+        let [head, mean, twist] = waves.read(
+            &r.contact[lateral],
+            [&r.contact[lateral], &r.section[lateral], &r.twist],
+        );
+        Ok(SectionMotion {
+            head,
+            mean,
+            twist,
+            head_above_centroid: self.slice.contact_height() - self.slice.centroid()[1],
+        })
     }
 
     /// The right-going waves of Eq. 2.53 at `frequency_hz` and the force matrix of Eq. 2.69.
@@ -728,6 +789,7 @@ fn reduce(slice: &RailSlice, phi: &Mat<f64>) -> ReducedSlice {
             project_vector(&slice.section_load(Direction::Vertical)),
             project_vector(&slice.section_load(Direction::Lateral)),
         ],
+        twist: project_vector(&slice.twist_load()),
     }
 }
 

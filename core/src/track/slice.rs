@@ -36,6 +36,8 @@ pub const NODE_DOFS: usize = 3;
 const ELEMENT_DOFS: usize = 18;
 /// Foot-bottom tolerance relative to the rail height.
 const FOOT_TOLERANCE: f64 = 1e-6;
+/// Mass coefficient [1/s^2] that removes the rigid motions from a static in-plane solve.
+const REGULARISATION: f64 = 400.0;
 
 /// Direction of a foundation layer or a force: vertical (u_y) or lateral (u_x).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -199,6 +201,111 @@ impl RailSlice {
         self.pattern.multiply(&self.m0, &uniform, &mut load);
         let total: f64 = load.iter().sum();
         load.iter().map(|f| f / total).collect()
+    }
+
+    /// The load vector of a unit torque about the centroid spread over the section in
+    /// proportion to its mass and its distance from the centroid (the consistent load of a
+    /// uniform angular acceleration). Its product with a displacement is the rotation of
+    /// the rigid in-plane motion nearest to it in the mass-weighted least-squares sense
+    /// (translations are orthogonal to it), counter-clockwise positive.
+    pub fn twist_load(&self) -> Vec<f64> {
+        let centroid = self.centroid();
+        let mut rotation = vec![0.0; self.face_dofs()];
+        for (node, p) in self.mesh.nodes.iter().enumerate() {
+            rotation[NODE_DOFS * node + Direction::Lateral.node_dof()] = -(p[1] - centroid[1]);
+            rotation[NODE_DOFS * node + Direction::Vertical.node_dof()] = p[0] - centroid[0];
+        }
+        let mut load = vec![0.0; rotation.len()];
+        self.pattern.multiply(&self.m0, &rotation, &mut load);
+        let inertia: f64 = load.iter().zip(&rotation).map(|(f, r)| f * r).sum();
+        load.iter().map(|f| f / inertia).collect()
+    }
+
+    /// The vertical pad's twist restraint per unit pad stiffness, (1 / w) int (x - x_f)^2 ds
+    /// over the foot (x_f its centre) [m^2]: k'_p times this resists a rigid rotation of the
+    /// foot; w^2 / 12 for one flat foot.
+    pub fn pad_twist_lever(&self) -> f64 {
+        let across = self.across_foot();
+        let mut pressed = vec![0.0; self.face_dofs()];
+        self.pattern
+            .multiply(&self.pad_matrix[0], &across, &mut pressed);
+        pressed.iter().zip(&across).map(|(p, x)| p * x).sum()
+    }
+
+    /// The in-plane flexibility of the section between the pad and the rest of the rail
+    /// in twist [rad per N m/m], the part of the twist restraint a rigid-section beam
+    /// leaves out: a couple per unit length applied by the vertical pad (pressure linear
+    /// across the foot) and balanced by a mass-proportional torque (a uniform angular
+    /// acceleration) rotates the foot's bottom by this much per unit couple relative to
+    /// the section's least-squares rotation. Static plane strain (the slice at zero
+    /// wavenumber); zero for a rigid section. In series with k'_p times
+    /// [`Self::pad_twist_lever`] it gives the twist restraint of a rigid-section beam.
+    pub fn foot_twist_flexibility(&self) -> Result<f64, SliceError> {
+        // The pressure of a unit couple, (x - x_f) / (w lever), as a load: the pad matrix
+        // times (x - x_f) / lever. The same vector reads the foot's rotation from a
+        // displacement, as the twist load reads the section's.
+        let lever = self.pad_twist_lever();
+        let across = self.across_foot();
+        let mut foot = vec![0.0; self.face_dofs()];
+        self.pattern
+            .multiply(&self.pad_matrix[0], &across, &mut foot);
+        // The self-equilibrated load; its product with the displacement is the relative
+        // rotation. A mass term far below the section's first in-plane resonance removes
+        // the rigid motions.
+        let load: Vec<f64> = foot
+            .iter()
+            .zip(self.twist_load())
+            .map(|(f, t)| f / lever - t)
+            .collect();
+        let regularised: Vec<f64> = self
+            .k0
+            .iter()
+            .zip(&self.m0)
+            .map(|(k, m)| k + REGULARISATION * m)
+            .collect();
+        let cholesky = self
+            .pattern
+            .factorize(&self.pattern.analyse()?, &regularised)?;
+        let mut displacement = load.clone();
+        cholesky.solve_in_place(&mut displacement);
+        Ok(load.iter().zip(&displacement).map(|(f, u)| f * u).sum())
+    }
+
+    /// The vertical displacement field x - x_f (a unit rigid rotation about the foot's
+    /// centre, vertical dofs only).
+    fn across_foot(&self) -> Vec<f64> {
+        let vertical = Direction::Vertical.node_dof();
+        let centre: f64 = self
+            .mesh
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(node, p)| self.pad_distribution[0][NODE_DOFS * node + vertical] * p[0])
+            .sum();
+        let mut across = vec![0.0; self.face_dofs()];
+        for (node, p) in self.mesh.nodes.iter().enumerate() {
+            across[NODE_DOFS * node + vertical] = p[0] - centre;
+        }
+        across
+    }
+
+    /// The centroid (x, y) of the section's mass [m].
+    pub fn centroid(&self) -> [f64; 2] {
+        [Direction::Lateral, Direction::Vertical].map(|direction| {
+            let weights = self.section_load(direction);
+            let along = direction.node_dof();
+            (0..self.mesh.nodes.len())
+                .map(|node| weights[NODE_DOFS * node + along] * self.mesh.nodes[node][along])
+                .sum()
+        })
+    }
+
+    /// Height of the contact point [m].
+    pub fn contact_height(&self) -> f64 {
+        self.contact
+            .iter()
+            .map(|&(node, weight)| weight * self.mesh.nodes[node][1])
+            .sum()
     }
 
     /// The contact-point load vector for a unit force in `direction`.
@@ -550,7 +657,25 @@ mod tests {
         }
         let total: f64 = s.contact.iter().map(|c| c.1).sum();
         assert!((total - 1.0).abs() < 1e-12);
+        // One flat foot centred on x = 0: (1 / w) int x^2 ds = w^2 / 12.
+        let lever = s.foot_width * s.foot_width / 12.0;
+        assert!((s.pad_twist_lever() / lever - 1.0).abs() < 1e-12);
         let top = s.mesh.nodes[s.contact[0].0][1];
         assert!((top - 0.159).abs() < 1e-9);
+    }
+
+    #[test]
+    fn foot_twist_flexibility_converges_with_the_mesh() {
+        // 10 mm (the deformable model's default) against 5 and 3.5 mm.
+        let outline = RailProfile::uic54().outline().unwrap();
+        let at = |h: f64| {
+            RailSlice::new(&outline, h, &steel(), 0.0)
+                .unwrap()
+                .foot_twist_flexibility()
+                .unwrap()
+        };
+        let (coarse, fine, finest) = (at(0.01), at(0.005), at(0.0035));
+        assert!(coarse > 0.0);
+        assert!((coarse / finest - 1.0).abs() < 0.005 && (fine / finest - 1.0).abs() < 0.001);
     }
 }
