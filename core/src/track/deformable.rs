@@ -863,9 +863,10 @@ mod tests {
         // its mass and the mass-weighted mean displacement (no head indentation, no roll
         // from a head force). Vertical: within 1.1 dB from 50 Hz to 3 kHz, the pad
         // resonance included. Lateral: the pad's force at the foot bottom, 77.5 mm below the
-        // centroid, still rolls the section and the web bends between head and foot, which
-        // lowers the lateral resonance from about 320 Hz (beam) to 240 Hz; below 100 Hz and
-        // above 540 Hz the two agree within 1.5 dB (docs/validation.md).
+        // centroid, still twists the section against the pad and the foot's own
+        // flexibility, which lowers the lateral resonance from about 320 Hz (beam) to 240 Hz
+        // (the beam that bends and twists follows it, `lateral_torsional`); below 100 Hz
+        // and above 540 Hz the two agree within 1.5 dB (docs/validation.md).
         let deformable = model(&DeformableOptions::default());
         let beam = TimoshenkoTrack::new(&TrackConfig::default()).unwrap();
         let (mut vertical, mut lateral): (f64, f64) = (0.0, 0.0);

@@ -1,9 +1,9 @@
 //! Saint-Venant torsion of a solid cross-section by finite elements: the warping function,
 //! the torsion constant J, the shear centre and the warping constant of a section meshed
 //! with 6-node triangles. These are the properties a beam that twists needs; the thesis's
-//! lateral Timoshenko beam (2.4.1) has none of them, and the thesis points to a model with
-//! torsion and shear-centre eccentricity for the lateral rail ([72] in 2.4). Here they feed
-//! the lateral-torsional beam of [`super::lateral_torsional`].
+//! lateral Timoshenko beam (2.4.1) has none of them, and the thesis's review points to a
+//! model with torsion and shear-centre eccentricity for the lateral rail ([72], 2.2.1.2).
+//! Here they feed the lateral-torsional beam of [`super::lateral_torsional`].
 //!
 //! With the section in the (x, y) plane and the twist rate tau about a pole P, the warping
 //! displacement is u_z = tau omega_P(x, y), where omega_P is harmonic with
