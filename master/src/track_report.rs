@@ -255,7 +255,7 @@ const WAVES_PER_BAND: usize = 12;
 /// lateral-torsional beam's.
 fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()> {
     use quietwheel_core::track::deformable::DeformableTrack;
-    use quietwheel_core::track::lateral_torsional::LateralTorsionalBeam;
+    use quietwheel_core::track::lateral_torsional::{LateralTorsionalBeam, LateralTorsionalError};
     use quietwheel_core::track::timoshenko::TimoshenkoTrack;
     let beam = TimoshenkoTrack::new(config)?;
     let mut section_csv = String::from(
@@ -268,7 +268,18 @@ fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()
     let (min, max) = (grid[0], grid[grid.len() - 1]);
     let outline = config.rail_section()?;
     let model = DeformableTrack::new(config, &outline, &config.deformable)?;
-    let twisting = LateralTorsionalBeam::of_rail(config, &model.slice)?;
+    // The comparison needs a section symmetric about a vertical axis; for any other it is
+    // left out with a warning and the rest of the report is written.
+    let twisting = match LateralTorsionalBeam::of_rail(config, &model.slice) {
+        Ok(beam) => Some(beam),
+        Err(LateralTorsionalError::Asymmetric { .. }) => {
+            tracing::warn!(
+                "rail section not symmetric about a vertical axis: no lateral-torsional comparison"
+            );
+            None
+        }
+        Err(e) => return Err(e.into()),
+    };
     let head_height = model.slice.contact_height();
     let mut csv = String::from(
         "band_centre_hz,wave,wavenumber_re_rad_per_m,wavenumber_im_rad_per_m,decay_db_per_m,vertical_amplitude_m_per_n,lateral_amplitude_m_per_n\n",
@@ -282,32 +293,35 @@ fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()
         let section = model.section_receptance(centre)?;
         let point = beam.receptance(centre);
         let omega = 2.0 * std::f64::consts::PI * centre;
-        let _ = writeln!(
+        let _ = write!(
             section_csv,
-            "{centre:.2},{},{},{},{},{}",
+            "{centre:.2},{},{},{},{},",
             db(section.vertical),
             db(point.vertical),
             db(section.lateral),
             db(point.lateral),
-            db(twisting.section_receptance(omega)),
         );
-        let head = model.lateral_head_motion(centre)?;
-        let twisting_head = twisting.head_motion(omega, head_height);
-        for (curve, h) in heads
-            .iter_mut()
-            .zip([head.head, twisting_head.head, point.lateral])
-        {
-            curve.push((centre, db(h)));
+        if let Some(twisting) = &twisting {
+            let _ = write!(section_csv, "{}", db(twisting.section_receptance(omega)));
+            let head = model.lateral_head_motion(centre)?;
+            let twisting_head = twisting.head_motion(omega, head_height);
+            for (curve, h) in heads
+                .iter_mut()
+                .zip([head.head, twisting_head.head, point.lateral])
+            {
+                curve.push((centre, db(h)));
+            }
+            let _ = writeln!(
+                twist_csv,
+                "{centre:.2},{},{},{},{},{}",
+                db(head.head),
+                db(twisting_head.head),
+                db(point.lateral),
+                db(head.twist),
+                db(twisting_head.twist),
+            );
         }
-        let _ = writeln!(
-            twist_csv,
-            "{centre:.2},{},{},{},{},{}",
-            db(head.head),
-            db(twisting_head.head),
-            db(point.lateral),
-            db(head.twist),
-            db(twisting_head.twist),
-        );
+        section_csv.push('\n');
         let mut order: Vec<usize> = (0..waves.wavenumbers.len()).collect();
         order.sort_by(|&a, &b| waves.decay_db_per_m(a).total_cmp(&waves.decay_db_per_m(b)));
         for (rank, &n) in order.iter().take(WAVES_PER_BAND).enumerate() {
@@ -326,6 +340,9 @@ fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()
     }
     write_atomic(dir, "track_waves.csv", csv.as_bytes())?;
     write_atomic(dir, "track_section_receptance.csv", section_csv.as_bytes())?;
+    if twisting.is_none() {
+        return Ok(());
+    }
     write_atomic(dir, "track_lateral_twist.csv", twist_csv.as_bytes())?;
     let [deformable, lateral_torsional, timoshenko] = heads;
     let chart = LineChart {
@@ -397,6 +414,31 @@ mod tests {
         );
         let reread = load_track_config(&dir.join("track.toml")).unwrap();
         assert_eq!(reread, TrackConfig::default());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_asymmetric_rail_gets_its_report_without_the_twist_comparison() {
+        // A rail-like section whose head sits 20 mm to one side of the web: the deformable
+        // model runs, the lateral-torsional beam (symmetric sections only) is left out.
+        let dir = std::env::temp_dir().join(format!("qw-track-asymmetric-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let corners = "-0.07 0\n0.07 0\n0.07 0.012\n0.008 0.03\n0.008 0.115\n0.055 0.12\n\
+                       0.055 0.16\n-0.015 0.16\n-0.015 0.12\n-0.008 0.115\n-0.008 0.03\n\
+                       -0.07 0.012\n";
+        let config = TrackConfig {
+            model: TrackModel::Deformable,
+            rail_outline: Some(corners.into()),
+            ..TrackConfig::default()
+        };
+        let grid = frequency_grid(100.0, 300.0, 100.0).unwrap();
+        write_track_report(&config, &grid, &dir).unwrap();
+        assert!(dir.join("track_waves.csv").is_file());
+        assert!(!dir.join("track_lateral_twist.csv").exists());
+        let section = std::fs::read_to_string(dir.join("track_section_receptance.csv")).unwrap();
+        let row: Vec<&str> = section.lines().nth(1).unwrap().split(',').collect();
+        assert_eq!(row.len(), 6);
+        assert_eq!(row[5], "");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -33,6 +33,22 @@ use nalgebra::{Matrix4, Vector4};
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
+/// Relative asymmetry (product moment over the geometric mean of the second moments, and
+/// shear centre beside the centroid over the square root of the area) below which a section
+/// counts as symmetric about a vertical axis.
+const SYMMETRY_TOLERANCE: f64 = 1e-3;
+
+/// Why the beam cannot be built for a rail.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum LateralTorsionalError {
+    #[error("{0}")]
+    Slice(#[from] SliceError),
+    #[error(
+        "the rail section is not symmetric about a vertical axis (product moment {product_moment:.3e} m^4, shear centre {offset:.3e} m beside the centroid): its lateral and vertical motions couple, which the lateral-torsional beam leaves out"
+    )]
+    Asymmetric { product_moment: f64, offset: f64 },
+}
+
 /// Relative accuracy of the wavenumber integral.
 const INTEGRAL_TOLERANCE: f64 = 1e-10;
 /// Interval budget of the adaptive quadrature.
@@ -72,9 +88,21 @@ pub struct LateralTorsionalBeam {
 
 impl LateralTorsionalBeam {
     /// The beam of `slice`'s section (its mesh, its foot) with `track`'s material,
-    /// lateral shear coefficient and foundation.
-    pub fn of_rail(track: &TrackConfig, slice: &RailSlice) -> Result<Self, SliceError> {
-        let section = TorsionProperties::of_mesh(&slice.mesh)?;
+    /// lateral shear coefficient and foundation. The section must be symmetric about a
+    /// vertical axis (lateral motion uncoupled from vertical), as rails are.
+    pub fn of_rail(track: &TrackConfig, slice: &RailSlice) -> Result<Self, LateralTorsionalError> {
+        let section = TorsionProperties::of_mesh(&slice.mesh).map_err(SliceError::from)?;
+        let offset = section.shear_centre[0] - section.centroid[0];
+        let bending =
+            (section.second_moment_about_vertical * section.second_moment_about_horizontal).sqrt();
+        if section.product_moment.abs() > SYMMETRY_TOLERANCE * bending
+            || offset.abs() > SYMMETRY_TOLERANCE * section.area.sqrt()
+        {
+            return Err(LateralTorsionalError::Asymmetric {
+                product_moment: section.product_moment,
+                offset,
+            });
+        }
         let rail = &track.rail;
         let steel = Complex64::new(1.0, rail.loss_factor);
         let shear_modulus = track.shear_modulus();
@@ -212,6 +240,42 @@ mod tests {
         };
         let slice = RailSlice::new(&track.rail_section().unwrap(), 0.01, &material, 0.0).unwrap();
         LateralTorsionalBeam::of_rail(&track, &slice).unwrap()
+    }
+
+    #[test]
+    fn an_asymmetric_section_is_refused() {
+        // A rail-like section whose 70 mm head sits 20 mm to one side of the web.
+        let track = TrackConfig::default();
+        let corners = [
+            (-0.07, 0.0),
+            (0.07, 0.0),
+            (0.07, 0.012),
+            (0.008, 0.03),
+            (0.008, 0.115),
+            (0.055, 0.12),
+            (0.055, 0.16),
+            (-0.015, 0.16),
+            (-0.015, 0.12),
+            (-0.008, 0.115),
+            (-0.008, 0.03),
+            (-0.07, 0.012),
+        ];
+        let outline = crate::geometry::Outline::new(
+            corners
+                .map(|(x, y)| crate::geometry::Vertex::line(x, y))
+                .to_vec(),
+        )
+        .unwrap();
+        let material = crate::track::slice::RailMaterial {
+            youngs_modulus: track.rail.youngs_modulus,
+            poisson_ratio: track.rail.poisson_ratio,
+            density: track.rail.density,
+        };
+        let slice = RailSlice::new(&outline, 0.01, &material, 0.02).unwrap();
+        match LateralTorsionalBeam::of_rail(&track, &slice) {
+            Err(LateralTorsionalError::Asymmetric { .. }) => {}
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]
