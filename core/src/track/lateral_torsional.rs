@@ -425,6 +425,12 @@ mod tests {
         }
         assert!(head < 1.0, "head: {head:.2} dB");
         assert!(resonance < 2.5, "head near 550 Hz: {resonance:.2} dB");
+        // Passive: a point receptance with exp(i w t) dissipates, Im H < 0.
+        for f in [10.0, 100.0, 550.0, 2000.0, 5000.0] {
+            let omega = 2.0 * PI * f;
+            assert!(beam.lateral_receptance(omega, height).im < 0.0, "{f} Hz");
+            assert!(beam.twist_receptance(omega).im < 0.0, "{f} Hz");
+        }
         assert!(section < 1.35, "section: {section:.2} dB");
         let mut stiff = track.clone();
         stiff.foundation.vertical.pad_stiffness *= 100.0;
