@@ -20,6 +20,7 @@
 //! constant is Gamma = int omega_S^2 dA with int omega_S dA = 0.
 
 use crate::mesh::{Mesh, TRIANGLE_GAUSS_6};
+use crate::numerics::dot;
 use crate::numerics::sparse::{SparseError, SymmetricPattern};
 
 /// Section properties of a twisting beam, in the mesh's coordinates.
@@ -125,10 +126,6 @@ impl TorsionProperties {
             warping_constant,
         })
     }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Area, centroid and centroidal (int x^2, int y^2, int x y) of the mesh.
