@@ -83,6 +83,22 @@ fn modal_command_writes_the_report_and_reads_back_its_own_outline() {
     assert_eq!(point.lines().count(), 1 + 4951);
     let vtk = std::fs::read(out.join("modes.vtk")).unwrap();
     assert!(vtk.starts_with(b"# vtk DataFile Version 3.0"));
+    // Mixed quadrilaterals and triangles revolved into hexahedra (9 list entries each)
+    // and wedges (7): the header's counts agree with the mesh summary.
+    let mesh = &json["mesh"];
+    let (elements, quadrilaterals) = (
+        mesh["elements"].as_u64().unwrap(),
+        mesh["quadrilaterals"].as_u64().unwrap(),
+    );
+    assert!(quadrilaterals > 0 && quadrilaterals < elements);
+    let header = String::from_utf8_lossy(&vtk);
+    let slices = 12;
+    let cells = format!(
+        "CELLS {} {}",
+        elements * slices,
+        (9 * quadrilaterals + 7 * (elements - quadrilaterals)) * slices
+    );
+    assert!(header.contains(&cells), "{cells}");
 
     // The written outline and landmarks are a user section; the result is the same.
     let again = dir.join("outline");

@@ -1,10 +1,10 @@
 //! Benchmark of the per-candidate modal analysis: the reference wheel (Table 3.2) at the
-//! default options (h = 7 mm, n = 0..12, lowest 48 modes), by stage, then the same at
-//! 10 mm (about the node count of the thesis's 8-node quadrilaterals at 7 mm, see
-//! docs/performance.md) and 14 mm (the studies' setting). Run with
-//! `cargo bench -p quietwheel-core --bench modal`.
+//! default options (8-node quadrilaterals, h = 7 mm, n = 0..12, lowest 48 modes), by
+//! stage, beside the same in 6-node triangles, then both at 10 mm and 14 mm (the studies'
+//! setting). Run with `cargo bench -p quietwheel-core --bench modal`.
 
 use quietwheel_core::axisymmetric::Material;
+use quietwheel_core::mesh::ElementShape;
 use quietwheel_core::wheel::modal::{ModalOptions, StageTimings, WheelModel};
 use quietwheel_core::wheel::{WheelGenes, WheelSection, WheelTemplate};
 use std::time::Instant;
@@ -12,9 +12,10 @@ use std::time::Instant;
 const RUNS: usize = 7;
 
 /// Median of `RUNS` analyses at element size `h`, printed by stage with the model's size.
-fn report(section: &WheelSection, h: f64) {
+fn report(section: &WheelSection, h: f64, element_shape: ElementShape) {
     let options = ModalOptions {
         max_element_size: h,
+        element_shape,
         ..ModalOptions::default()
     };
     let mut samples: Vec<(f64, StageTimings, usize, usize)> = Vec::new();
@@ -42,7 +43,7 @@ fn report(section: &WheelSection, h: f64) {
     let (total, t, solves, factorizations) = samples[RUNS / 2];
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     println!(
-        "reference wheel, h = {} mm: {} elements, {} nodes, {} free dofs, {} entries in K (lower), {} in L",
+        "reference wheel, {element_shape:?} elements, h = {} mm: {} elements, {} nodes, {} free dofs, {} entries in K (lower), {} in L",
         h * 1e3,
         size.0,
         size.1,
@@ -64,7 +65,8 @@ fn main() {
     let section = WheelTemplate::default()
         .build(&WheelGenes::REFERENCE)
         .expect("reference wheel");
-    report(&section, 0.007);
+    report(&section, 0.007, ElementShape::Quadrilateral);
+    report(&section, 0.007, ElementShape::Triangle);
     // One harmonic in isolation: the cost of one factorization and of one solve.
     let model =
         WheelModel::new(&section, &Material::steel(), &ModalOptions::default()).expect("model");
@@ -83,6 +85,7 @@ fn main() {
         eigen[RUNS / 2]
     );
     for h in [0.010, 0.014] {
-        report(&section, h);
+        report(&section, h, ElementShape::Quadrilateral);
+        report(&section, h, ElementShape::Triangle);
     }
 }

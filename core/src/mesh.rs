@@ -1,23 +1,44 @@
-//! Quadratic triangle meshes of cross-sections (thesis 3.5.2.2: quadratic elements, maximum
-//! size h = 7 mm by default). A constrained Delaunay triangulation of the outline is refined
-//! (Ruppert/Chew refinement of the `spade` crate) until no triangle is larger than an
-//! equilateral one of side h and no angle is below the limit; collapses of interior edges,
-//! flips and smoothing (`improve`) then remove small triangles the refinement leaves near
-//! the boundary, within the same limits and with the boundary untouched (the reference
-//! wheel at 7 mm: 1641 elements instead of 1831). Mid-side nodes are added and those on
-//! curved boundaries, like every boundary vertex of an arc, are moved onto the arc, so the
-//! 6-node elements follow the true boundary.
+//! Quadratic meshes of cross-sections (thesis 3.5.2.2: quadratic elements, maximum size
+//! h = 7 mm by default), of one of two kinds:
 //!
-//! Node order of an element: corners 0, 1, 2 counter-clockwise, then the mid-side nodes of
-//! edges 0-1, 1-2 and 2-0.
+//! * 6-node triangles: a constrained Delaunay triangulation of the outline is refined
+//!   (Ruppert/Chew refinement of the `spade` crate) until no triangle is larger than an
+//!   equilateral one of side h and no angle is below the limit; collapses of interior
+//!   edges, flips and smoothing (`improve`) then remove small triangles the refinement
+//!   leaves near the boundary, within the same limits and with the boundary untouched (the
+//!   reference wheel at 7 mm: 1641 elements instead of 1831).
+//! * 8-node quadrilaterals with 6-node triangles where the region is irregular, as the
+//!   thesis's SOLID273 elements (`quad`): a square lattice of spacing h meets a boundary
+//!   divided at the feet of the lattice's outer points, the Delaunay triangles are merged
+//!   in pairs, the left-over ones improved and merged again. The reference wheel at 7 mm:
+//!   about 2300 nodes against 3600 of the triangle mesh.
+//!
+//! Mid-side nodes are added and those on curved boundaries, like every boundary vertex of
+//! an arc, are moved onto the arc, so the elements follow the true boundary.
+//!
+//! Node order of an element: corners counter-clockwise (0, 1, 2 or 0, 1, 2, 3), then the
+//! mid-side nodes of the edges 0-1, 1-2, ... in turn.
 
 use crate::geometry::{Circle, Outline};
+use serde::{Deserialize, Serialize};
 use spade::{
     AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
 };
 use std::collections::HashMap;
 
 mod improve;
+mod quad;
+
+/// Which elements a mesh is made of.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ElementShape {
+    /// 6-node triangles only.
+    #[default]
+    Triangle,
+    /// 8-node quadrilaterals, with 6-node triangles where no quadrilateral fits.
+    Quadrilateral,
+}
 
 /// How to mesh.
 #[derive(Clone, Debug, PartialEq)]
@@ -29,6 +50,8 @@ pub struct MeshOptions {
     /// Remove small triangles the refinement leaves near the boundary (`improve`). The
     /// pass does not keep the mirror symmetry a symmetric outline's mesh nearly has.
     pub improve: bool,
+    /// Triangles, or quadrilaterals where they fit.
+    pub shape: ElementShape,
 }
 
 impl Default for MeshOptions {
@@ -37,6 +60,7 @@ impl Default for MeshOptions {
             max_element_size: 0.007,
             min_angle_deg: 25.0,
             improve: true,
+            shape: ElementShape::Triangle,
         }
     }
 }
@@ -58,55 +82,15 @@ pub enum MeshError {
     BadElement { element: usize, ratio: f64 },
 }
 
-/// A mesh of 6-node triangles.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Mesh {
-    pub nodes: Vec<[f64; 2]>,
-    pub elements: Vec<[usize; 6]>,
-}
-
-/// Quality figures of a mesh.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MeshQuality {
-    pub elements: usize,
-    pub nodes: usize,
-    /// Smallest corner angle of the straight-sided triangles [degrees].
-    pub min_angle_deg: f64,
-    /// Longest corner-to-corner edge [m].
-    pub max_edge: f64,
-    /// Smallest ratio of the Jacobian determinant (at corners and Gauss points) to that of
-    /// the straight-sided triangle: 1 for straight elements, > 0 for valid curved ones.
-    pub min_jacobian_ratio: f64,
-}
-
-/// Shape functions of the 6-node triangle at (xi, eta) and their derivatives.
-pub fn shape_functions(xi: f64, eta: f64) -> ([f64; 6], [[f64; 6]; 2]) {
-    let zeta = 1.0 - xi - eta;
-    let n = [
-        zeta * (2.0 * zeta - 1.0),
-        xi * (2.0 * xi - 1.0),
-        eta * (2.0 * eta - 1.0),
-        4.0 * zeta * xi,
-        4.0 * xi * eta,
-        4.0 * eta * zeta,
-    ];
-    let d_xi = [
-        1.0 - 4.0 * zeta,
-        4.0 * xi - 1.0,
-        0.0,
-        4.0 * (zeta - xi),
-        4.0 * eta,
-        -4.0 * eta,
-    ];
-    let d_eta = [
-        1.0 - 4.0 * zeta,
-        0.0,
-        4.0 * eta - 1.0,
-        -4.0 * xi,
-        4.0 * xi,
-        4.0 * (zeta - eta),
-    ];
-    (n, [d_xi, d_eta])
+/// The kind of one element.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ElementKind {
+    /// Quadratic triangle: corners 0-2, mid-side nodes 3-5; reference coordinates (xi, eta)
+    /// with xi, eta >= 0 and xi + eta <= 1.
+    Triangle6,
+    /// Quadratic serendipity quadrilateral: corners 0-3, mid-side nodes 4-7; reference
+    /// coordinates in [-1, 1]^2.
+    Quadrilateral8,
 }
 
 /// Six-point Gauss rule on the reference triangle (degree 4; Dunavant 1985):
@@ -144,18 +128,244 @@ pub const TRIANGLE_GAUSS_6: [(f64, f64, f64); 6] = [
     ),
 ];
 
+/// 3 x 3 Gauss-Legendre rule on [-1, 1]^2 (exact to degree 5 in each coordinate):
+/// (xi, eta, weight), weights summing to 4.
+pub const QUADRILATERAL_GAUSS_9: [(f64, f64, f64); 9] = {
+    const A: f64 = 0.774_596_669_241_483_4; // sqrt(3/5)
+    const W: [f64; 3] = [5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0];
+    const X: [f64; 3] = [-A, 0.0, A];
+    let mut rule = [(0.0, 0.0, 0.0); 9];
+    let mut k = 0;
+    while k < 9 {
+        rule[k] = (X[k % 3], X[k / 3], W[k % 3] * W[k / 3]);
+        k += 1;
+    }
+    rule
+};
+
+/// Reference coordinates of the nodes of the 6-node triangle.
+const TRIANGLE_NODES: [(f64, f64); 6] = [
+    (0.0, 0.0),
+    (1.0, 0.0),
+    (0.0, 1.0),
+    (0.5, 0.0),
+    (0.5, 0.5),
+    (0.0, 0.5),
+];
+
+/// Reference coordinates of the nodes of the 8-node quadrilateral.
+const QUADRILATERAL_NODES: [(f64, f64); 8] = [
+    (-1.0, -1.0),
+    (1.0, -1.0),
+    (1.0, 1.0),
+    (-1.0, 1.0),
+    (0.0, -1.0),
+    (1.0, 0.0),
+    (0.0, 1.0),
+    (-1.0, 0.0),
+];
+
+impl ElementKind {
+    /// Number of nodes.
+    pub fn nodes(self) -> usize {
+        match self {
+            Self::Triangle6 => 6,
+            Self::Quadrilateral8 => 8,
+        }
+    }
+
+    /// Number of corners (and edges).
+    pub fn corners(self) -> usize {
+        match self {
+            Self::Triangle6 => 3,
+            Self::Quadrilateral8 => 4,
+        }
+    }
+
+    /// The Gauss rule the element matrices are integrated with.
+    pub fn gauss_rule(self) -> &'static [(f64, f64, f64)] {
+        match self {
+            Self::Triangle6 => &TRIANGLE_GAUSS_6,
+            Self::Quadrilateral8 => &QUADRILATERAL_GAUSS_9,
+        }
+    }
+
+    /// Reference coordinates of the nodes, in node order.
+    pub fn natural_coordinates(self) -> &'static [(f64, f64)] {
+        match self {
+            Self::Triangle6 => &TRIANGLE_NODES,
+            Self::Quadrilateral8 => &QUADRILATERAL_NODES,
+        }
+    }
+
+    /// Shape functions at (xi, eta) and their derivatives with respect to xi and eta
+    /// (entries beyond the node count are zero).
+    pub fn shape_functions(self, xi: f64, eta: f64) -> ([f64; 8], [[f64; 8]; 2]) {
+        let mut n = [0.0; 8];
+        let mut d = [[0.0; 8]; 2];
+        match self {
+            Self::Triangle6 => {
+                let (values, derivatives) = triangle_shape_functions(xi, eta);
+                n[..6].copy_from_slice(&values);
+                d[0][..6].copy_from_slice(&derivatives[0]);
+                d[1][..6].copy_from_slice(&derivatives[1]);
+            }
+            Self::Quadrilateral8 => {
+                for (k, &(xk, ek)) in QUADRILATERAL_NODES.iter().enumerate() {
+                    let (x, e) = (xi * xk, eta * ek);
+                    if k < 4 {
+                        n[k] = 0.25 * (1.0 + x) * (1.0 + e) * (x + e - 1.0);
+                        d[0][k] = 0.25 * xk * (1.0 + e) * (2.0 * x + e);
+                        d[1][k] = 0.25 * ek * (1.0 + x) * (x + 2.0 * e);
+                    } else if xk == 0.0 {
+                        n[k] = 0.5 * (1.0 - xi * xi) * (1.0 + e);
+                        d[0][k] = -xi * (1.0 + e);
+                        d[1][k] = 0.5 * ek * (1.0 - xi * xi);
+                    } else {
+                        n[k] = 0.5 * (1.0 + x) * (1.0 - eta * eta);
+                        d[0][k] = 0.5 * xk * (1.0 - eta * eta);
+                        d[1][k] = -eta * (1.0 + x);
+                    }
+                }
+            }
+        }
+        (n, d)
+    }
+}
+
+/// One element: its kind and nodes (corners counter-clockwise, then mid-side nodes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Element {
+    kind: ElementKind,
+    nodes: [usize; 8],
+}
+
+impl Element {
+    pub fn triangle(nodes: [usize; 6]) -> Self {
+        let mut all = [0; 8];
+        all[..6].copy_from_slice(&nodes);
+        Self {
+            kind: ElementKind::Triangle6,
+            nodes: all,
+        }
+    }
+
+    pub fn quadrilateral(nodes: [usize; 8]) -> Self {
+        Self {
+            kind: ElementKind::Quadrilateral8,
+            nodes,
+        }
+    }
+
+    pub fn kind(&self) -> ElementKind {
+        self.kind
+    }
+
+    /// The corner nodes, counter-clockwise.
+    pub fn corners(&self) -> &[usize] {
+        &self.nodes[..self.kind.corners()]
+    }
+
+    /// The quadratic edges `[corner, mid-side, corner]`, counter-clockwise.
+    pub fn edges(&self) -> impl Iterator<Item = [usize; 3]> + '_ {
+        let c = self.kind.corners();
+        (0..c).map(move |k| [self.nodes[k], self.nodes[c + k], self.nodes[(k + 1) % c]])
+    }
+}
+
+impl AsRef<[usize]> for Element {
+    fn as_ref(&self) -> &[usize] {
+        self
+    }
+}
+
+/// An element is its node list.
+impl std::ops::Deref for Element {
+    type Target = [usize];
+
+    fn deref(&self) -> &[usize] {
+        &self.nodes[..self.kind.nodes()]
+    }
+}
+
+/// A mesh of quadratic elements.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh {
+    pub nodes: Vec<[f64; 2]>,
+    pub elements: Vec<Element>,
+}
+
+/// Quality figures of a mesh.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshQuality {
+    pub elements: usize,
+    /// How many of the elements are quadrilaterals.
+    pub quadrilaterals: usize,
+    pub nodes: usize,
+    /// Smallest corner angle of the straight-sided elements [degrees].
+    pub min_angle_deg: f64,
+    /// Largest corner angle of the straight-sided elements [degrees].
+    pub max_angle_deg: f64,
+    /// Longest corner-to-corner edge [m].
+    pub max_edge: f64,
+    /// Smallest ratio of the Jacobian determinant (at corners and Gauss points) to that of
+    /// the straight-sided element: 1 for straight elements, > 0 for valid curved ones.
+    pub min_jacobian_ratio: f64,
+}
+
+/// Shape functions of the 6-node triangle at (xi, eta) and their derivatives.
+pub fn triangle_shape_functions(xi: f64, eta: f64) -> ([f64; 6], [[f64; 6]; 2]) {
+    let zeta = 1.0 - xi - eta;
+    let n = [
+        zeta * (2.0 * zeta - 1.0),
+        xi * (2.0 * xi - 1.0),
+        eta * (2.0 * eta - 1.0),
+        4.0 * zeta * xi,
+        4.0 * xi * eta,
+        4.0 * eta * zeta,
+    ];
+    let d_xi = [
+        1.0 - 4.0 * zeta,
+        4.0 * xi - 1.0,
+        0.0,
+        4.0 * (zeta - xi),
+        4.0 * eta,
+        -4.0 * eta,
+    ];
+    let d_eta = [
+        1.0 - 4.0 * zeta,
+        0.0,
+        4.0 * eta - 1.0,
+        -4.0 * xi,
+        4.0 * xi,
+        4.0 * (zeta - eta),
+    ];
+    (n, [d_xi, d_eta])
+}
+
 /// The isoparametric map of one element at one reference point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MappedPoint {
-    /// Shape function values.
-    pub shape: [f64; 6],
+    /// Shape function values (the element's node count of them; zero beyond).
+    pub shape: [f64; 8],
     /// Shape function derivatives with respect to the first and second node coordinate.
-    pub d_first: [f64; 6],
-    pub d_second: [f64; 6],
+    pub d_first: [f64; 8],
+    pub d_second: [f64; 8],
     /// The mapped point (node coordinates interpolated).
     pub point: [f64; 2],
     /// Jacobian determinant of the map.
     pub jacobian: f64,
+}
+
+/// Signed area of a polygon.
+fn polygon_area(p: &[[f64; 2]]) -> f64 {
+    let n = p.len();
+    0.5 * (0..n)
+        .map(|k| {
+            let (a, b) = (p[k], p[(k + 1) % n]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
 }
 
 impl Mesh {
@@ -170,11 +380,12 @@ impl Mesh {
 
     /// The isoparametric map of element `e` at (xi, eta).
     pub fn map_point(&self, e: usize, xi: f64, eta: f64) -> MappedPoint {
-        let (shape, d) = shape_functions(xi, eta);
         let el = &self.elements[e];
+        let count = el.len();
+        let (shape, d) = el.kind().shape_functions(xi, eta);
         let (mut x_xi, mut y_xi, mut x_eta, mut y_eta) = (0.0, 0.0, 0.0, 0.0);
         let mut point = [0.0; 2];
-        for k in 0..6 {
+        for k in 0..count {
             let [x, y] = self.nodes[el[k]];
             x_xi += d[0][k] * x;
             y_xi += d[0][k] * y;
@@ -184,9 +395,9 @@ impl Mesh {
             point[1] += shape[k] * y;
         }
         let jacobian = x_xi * y_eta - y_xi * x_eta;
-        let mut d_first = [0.0; 6];
-        let mut d_second = [0.0; 6];
-        for k in 0..6 {
+        let mut d_first = [0.0; 8];
+        let mut d_second = [0.0; 8];
+        for k in 0..count {
             d_first[k] = (y_eta * d[0][k] - y_xi * d[1][k]) / jacobian;
             d_second[k] = (-x_eta * d[0][k] + x_xi * d[1][k]) / jacobian;
         }
@@ -208,7 +419,9 @@ impl Mesh {
     pub fn area(&self) -> f64 {
         (0..self.elements.len())
             .map(|e| {
-                TRIANGLE_GAUSS_6
+                self.elements[e]
+                    .kind()
+                    .gauss_rule()
                     .iter()
                     .map(|&(xi, eta, w)| w * self.jacobian(e, xi, eta))
                     .sum::<f64>()
@@ -218,64 +431,99 @@ impl Mesh {
 
     pub fn quality(&self) -> MeshQuality {
         let mut min_angle = f64::INFINITY;
+        let mut max_angle: f64 = 0.0;
         let mut max_edge: f64 = 0.0;
         let mut min_ratio = f64::INFINITY;
         for (e, el) in self.elements.iter().enumerate() {
-            let p: Vec<[f64; 2]> = (0..3).map(|k| self.nodes[el[k]]).collect();
-            for k in 0..3 {
-                let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
-                let (u, v) = ([b[0] - a[0], b[1] - a[1]], [c[0] - a[0], c[1] - a[1]]);
+            let p: Vec<[f64; 2]> = el.corners().iter().map(|&i| self.nodes[i]).collect();
+            let c = p.len();
+            for k in 0..c {
+                let (a, b, prev) = (p[k], p[(k + 1) % c], p[(k + c - 1) % c]);
+                let (u, v) = ([b[0] - a[0], b[1] - a[1]], [prev[0] - a[0], prev[1] - a[1]]);
                 let cos = (u[0] * v[0] + u[1] * v[1]) / (u[0].hypot(u[1]) * v[0].hypot(v[1]));
-                min_angle = min_angle.min(cos.clamp(-1.0, 1.0).acos().to_degrees());
+                let angle = cos.clamp(-1.0, 1.0).acos().to_degrees();
+                min_angle = min_angle.min(angle);
+                max_angle = max_angle.max(angle);
                 max_edge = max_edge.max(u[0].hypot(u[1]));
             }
             min_ratio = min_ratio.min(self.jacobian_ratio(e));
         }
         MeshQuality {
             elements: self.elements.len(),
+            quadrilaterals: self
+                .elements
+                .iter()
+                .filter(|el| el.kind() == ElementKind::Quadrilateral8)
+                .count(),
             nodes: self.nodes.len(),
             min_angle_deg: min_angle,
+            max_angle_deg: max_angle,
             max_edge,
             min_jacobian_ratio: min_ratio,
         }
     }
 
     /// Smallest ratio, at the corners and Gauss points of element `e`, of the Jacobian
-    /// determinant to that of the straight-sided triangle (NaN or negative when inverted).
+    /// determinant to that of the straight-sided element (NaN or negative when inverted;
+    /// NaN for a quadrilateral that is not convex).
     pub fn jacobian_ratio(&self, e: usize) -> f64 {
         let el = &self.elements[e];
-        let [a, b, c] = [el[0], el[1], el[2]].map(|i| self.nodes[i]);
-        let straight = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
-        if straight <= 0.0 {
-            return f64::NAN;
+        let corners: Vec<[f64; 2]> = el.corners().iter().map(|&i| self.nodes[i]).collect();
+        match el.kind() {
+            ElementKind::Triangle6 => {
+                let [a, b, c] = [corners[0], corners[1], corners[2]];
+                let straight = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+                if straight <= 0.0 {
+                    return f64::NAN;
+                }
+                [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]
+                    .into_iter()
+                    .chain(TRIANGLE_GAUSS_6.iter().map(|&(x, y, _)| (x, y)))
+                    .map(|(xi, eta)| self.jacobian(e, xi, eta) / straight)
+                    .fold(f64::INFINITY, f64::min)
+            }
+            ElementKind::Quadrilateral8 => {
+                // The bilinear map of the corners: its Jacobian is positive everywhere
+                // exactly when it is at the four corners (the quadrilateral is convex).
+                let bilinear = |xi: f64, eta: f64| {
+                    let (mut x_xi, mut y_xi, mut x_eta, mut y_eta) = (0.0, 0.0, 0.0, 0.0);
+                    for (k, &(xk, ek)) in QUADRILATERAL_NODES[..4].iter().enumerate() {
+                        let [x, y] = corners[k];
+                        x_xi += 0.25 * xk * (1.0 + eta * ek) * x;
+                        y_xi += 0.25 * xk * (1.0 + eta * ek) * y;
+                        x_eta += 0.25 * ek * (1.0 + xi * xk) * x;
+                        y_eta += 0.25 * ek * (1.0 + xi * xk) * y;
+                    }
+                    x_xi * y_eta - y_xi * x_eta
+                };
+                if QUADRILATERAL_NODES[..4]
+                    .iter()
+                    .any(|&(xi, eta)| bilinear(xi, eta) <= 0.0)
+                {
+                    return f64::NAN;
+                }
+                QUADRILATERAL_NODES[..4]
+                    .iter()
+                    .copied()
+                    .chain(QUADRILATERAL_GAUSS_9.iter().map(|&(x, y, _)| (x, y)))
+                    .map(|(xi, eta)| self.jacobian(e, xi, eta) / bilinear(xi, eta))
+                    .fold(f64::INFINITY, f64::min)
+            }
         }
-        [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]
-            .into_iter()
-            .chain(TRIANGLE_GAUSS_6.iter().map(|&(x, y, _)| (x, y)))
-            .map(|(xi, eta)| self.jacobian(e, xi, eta) / straight)
-            .fold(f64::INFINITY, f64::min)
     }
 
     /// The quadratic boundary edges `[corner, mid-side, corner]`, each once, oriented as in
     /// their element (counter-clockwise around the region).
     pub fn boundary_edges(&self) -> Vec<[usize; 3]> {
-        let mut count: std::collections::HashMap<(usize, usize), usize> =
-            std::collections::HashMap::new();
-        let edges = |el: &[usize; 6]| {
-            [
-                [el[0], el[3], el[1]],
-                [el[1], el[4], el[2]],
-                [el[2], el[5], el[0]],
-            ]
-        };
+        let mut count: HashMap<(usize, usize), usize> = HashMap::new();
         for el in &self.elements {
-            for [a, _, b] in edges(el) {
+            for [a, _, b] in el.edges() {
                 *count.entry((a.min(b), a.max(b))).or_insert(0) += 1;
             }
         }
         let mut boundary = Vec::new();
         for el in &self.elements {
-            for edge in edges(el) {
+            for edge in el.edges() {
                 let [a, _, b] = edge;
                 if count[&(a.min(b), a.max(b))] == 1 {
                     boundary.push(edge);
@@ -367,6 +615,9 @@ pub fn mesh_outline(outline: &Outline, options: &MeshOptions) -> Result<Mesh, Me
             message: "gives more than a few million elements for this outline",
         });
     }
+    if options.shape == ElementShape::Quadrilateral {
+        return mesh_quadrilaterals(outline, options, &points, budget);
+    }
     // Interior seeds on an equilateral lattice of spacing 0.99 h, kept half a spacing away
     // from the boundary: the interior becomes near-equilateral elements of about the
     // requested size, and the refinement only works near the boundary.
@@ -395,21 +646,74 @@ pub fn mesh_outline(outline: &Outline, options: &MeshOptions) -> Result<Mesh, Me
     Ok(build(&triangles, &points, &circles, h))
 }
 
+/// Spacing of the square lattice of the quadrilateral mesher, as a fraction of h (below 1
+/// so that the lattice's squares pass the edge limit after rounding).
+const SQUARE_SPACING: f64 = 0.99;
+/// Lattice points are kept this far (in h) from the boundary.
+const SQUARE_CLEARANCE: f64 = 0.4;
+/// The boundary is divided at the feet of lattice points this close to it (in h).
+const SQUARE_REACH: f64 = 1.2;
+
+/// The quadrilateral-dominant mesh (`quad`): `uniform` is the boundary divided evenly.
+fn mesh_quadrilaterals(
+    outline: &Outline,
+    options: &MeshOptions,
+    uniform: &[(f64, f64)],
+    budget: usize,
+) -> Result<Mesh, MeshError> {
+    let h = options.max_element_size;
+    let seeds = square_lattice_seeds(uniform, SQUARE_SPACING * h, SQUARE_CLEARANCE * h);
+    let (points, circles) =
+        outline.discretise_towards(h, 30f64.to_radians(), &seeds, SQUARE_REACH * h);
+    // The lattice's squares are two right triangles each, with a diagonal of sqrt(2) h.
+    let triangles = triangulate(
+        &points,
+        &seeds,
+        0.5 * h * h,
+        2f64.sqrt() * h,
+        options.min_angle_deg,
+        budget,
+    )?;
+    let max_edge = 1.0001 * h;
+    let mut soup = quad::merge_into_quadrilaterals(&triangles, max_edge);
+    if options.improve {
+        let improved = improve::improve(
+            &soup.triangles,
+            improve::Limits {
+                max_edge,
+                max_area: 1.0001 * 0.25 * 3f64.sqrt() * h * h,
+                min_angle_deg: options.min_angle_deg,
+            },
+        );
+        let second = quad::merge_into_quadrilaterals(&improved, max_edge);
+        soup.quadrilaterals.extend(second.quadrilaterals);
+        soup.triangles = second.triangles;
+    }
+    Ok(build_numbered(
+        CornerNumbering::of_mixed(&soup.quadrilaterals, &soup.triangles),
+        &points,
+        &circles,
+        h,
+    ))
+}
+
+/// The smallest and largest coordinates of the points: (x0, x1, y0, y1).
+fn bounding_box(points: &[(f64, f64)]) -> (f64, f64, f64, f64) {
+    points.iter().fold(
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
+        |(x0, x1, y0, y1), &(x, y)| (x0.min(x), x1.max(x), y0.min(y), y1.max(y)),
+    )
+}
+
 /// Points of an equilateral lattice of spacing `spacing` inside the polygon `points`, at
 /// least half a spacing from its edges.
 fn lattice_seeds(points: &[(f64, f64)], spacing: f64) -> Vec<(f64, f64)> {
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for &(x, y) in points {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
-    }
+    let (x0, x1, y0, y1) = bounding_box(points);
     let row = 0.5 * 3f64.sqrt() * spacing;
     let rows = ((y1 - y0) / row).ceil() as usize + 1;
     let columns = ((x1 - x0) / spacing).ceil() as usize + 2;
@@ -420,6 +724,25 @@ fn lattice_seeds(points: &[(f64, f64)], spacing: f64) -> Vec<(f64, f64)> {
         for j in 0..columns {
             let x = x0 + offset + spacing * j as f64;
             if inside_polygon((x, y), points) && clear_of_boundary((x, y), points, 0.5 * spacing) {
+                seeds.push((x, y));
+            }
+        }
+    }
+    seeds
+}
+
+/// Points of a square lattice of spacing `spacing` inside the polygon `points`, at least
+/// `clearance` from its edges.
+fn square_lattice_seeds(points: &[(f64, f64)], spacing: f64, clearance: f64) -> Vec<(f64, f64)> {
+    let (x0, x1, y0, y1) = bounding_box(points);
+    let rows = ((y1 - y0) / spacing).ceil() as usize + 1;
+    let columns = ((x1 - x0) / spacing).ceil() as usize + 1;
+    let mut seeds = Vec::new();
+    for k in 0..rows {
+        let y = y0 + spacing * k as f64;
+        for j in 0..columns {
+            let x = x0 + spacing * j as f64;
+            if inside_polygon((x, y), points) && clear_of_boundary((x, y), points, clearance) {
                 seeds.push((x, y));
             }
         }
@@ -517,12 +840,15 @@ fn triangulate(
     })
 }
 
-/// The distinct corners of a triangle soup, numbered in order of appearance.
+/// The distinct corners of a soup of quadrilaterals and triangles, numbered in order of
+/// appearance (quadrilaterals first).
 struct CornerNumbering {
     points: Vec<[f64; 2]>,
+    /// Each quadrilateral's corners, counter-clockwise.
+    quadrilaterals: Vec<[usize; 4]>,
     /// Each triangle's corners, counter-clockwise.
     triangles: Vec<[usize; 3]>,
-    /// Triangles sharing each edge `(low, high)`: 1 on the boundary, 2 inside.
+    /// Elements sharing each edge `(low, high)`: 1 on the boundary, 2 inside.
     edge_count: HashMap<(usize, usize), usize>,
 }
 
@@ -532,47 +858,79 @@ impl CornerNumbering {
     }
 
     fn of(soup: &[[[f64; 2]; 3]]) -> Self {
+        Self::of_mixed(&[], soup)
+    }
+
+    fn of_mixed(quadrilaterals: &[[[f64; 2]; 4]], triangles: &[[[f64; 2]; 3]]) -> Self {
         let mut index: HashMap<(u64, u64), usize> = HashMap::new();
         let mut points: Vec<[f64; 2]> = Vec::new();
-        let mut triangles = Vec::with_capacity(soup.len());
         let mut edge_count: HashMap<(usize, usize), usize> = HashMap::new();
-        for t in soup {
-            let mut ids = [0usize; 3];
-            for k in 0..3 {
-                ids[k] = *index.entry(Self::key(t[k])).or_insert_with(|| {
-                    points.push(t[k]);
+        let mut number = |polygon: &[[f64; 2]], ids: &mut [usize]| {
+            for (id, &p) in ids.iter_mut().zip(polygon) {
+                *id = *index.entry(Self::key(p)).or_insert_with(|| {
+                    points.push(p);
                     points.len() - 1
                 });
             }
-            let [a, b, c] = ids.map(|i| points[i]);
+        };
+        let mut numbered_quadrilaterals = Vec::with_capacity(quadrilaterals.len());
+        for q in quadrilaterals {
+            let mut ids = [0usize; 4];
+            number(q, &mut ids);
+            if polygon_area(q) < 0.0 {
+                ids.swap(1, 3);
+            }
+            numbered_quadrilaterals.push(ids);
+        }
+        let mut numbered_triangles = Vec::with_capacity(triangles.len());
+        for t in triangles {
+            let mut ids = [0usize; 3];
+            number(t, &mut ids);
+            let [a, b, c] = *t;
             if (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]) < 0.0 {
                 ids.swap(1, 2);
             }
-            for k in 0..3 {
-                let (a, b) = (ids[k], ids[(k + 1) % 3]);
+            numbered_triangles.push(ids);
+        }
+        let polygons = numbered_quadrilaterals
+            .iter()
+            .map(|q| &q[..])
+            .chain(numbered_triangles.iter().map(|t| &t[..]));
+        for ids in polygons {
+            let c = ids.len();
+            for k in 0..c {
+                let (a, b) = (ids[k], ids[(k + 1) % c]);
                 *edge_count.entry((a.min(b), a.max(b))).or_default() += 1;
             }
-            triangles.push(ids);
         }
         Self {
             points,
-            triangles,
+            quadrilaterals: numbered_quadrilaterals,
+            triangles: numbered_triangles,
             edge_count,
         }
     }
 }
 
-/// Numbers the nodes, orients the elements, adds mid-side nodes and moves boundary nodes
-/// of arcs onto their circles.
+/// Numbers the nodes of a triangle soup, orients the elements, adds mid-side nodes and
+/// moves boundary nodes of arcs onto their circles.
 fn build(
     triangles: &[[[f64; 2]; 3]],
     points: &[(f64, f64)],
     circles: &[Option<Circle>],
     h: f64,
 ) -> Mesh {
-    let corners = CornerNumbering::of(triangles);
+    build_numbered(CornerNumbering::of(triangles), points, circles, h)
+}
+
+/// As [`build`] for numbered corners of quadrilaterals and triangles.
+fn build_numbered(
+    corners: CornerNumbering,
+    points: &[(f64, f64)],
+    circles: &[Option<Circle>],
+    h: f64,
+) -> Mesh {
     let mut nodes = corners.points;
-    let corner_elements = corners.triangles;
     let edge_count = corners.edge_count;
     let tolerance = 1e-6 * h;
     let circle_at = |p: [f64; 2]| {
@@ -600,27 +958,35 @@ fn build(
         }
     }
     let mut midside: HashMap<(usize, usize), usize> = HashMap::new();
-    let mut elements = Vec::with_capacity(corner_elements.len());
-    for ids in corner_elements {
+    let mut midside_node = |a: usize, b: usize, nodes: &mut Vec<[f64; 2]>| {
+        let edge = (a.min(b), a.max(b));
+        *midside.entry(edge).or_insert_with(|| {
+            let (pa, pb) = (nodes[a], nodes[b]);
+            let mut m = [0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1])];
+            if edge_count[&edge] == 1
+                && let Some(circle) = circle_at(m)
+            {
+                let p = circle.project((m[0], m[1]));
+                m = [p.0, p.1];
+            }
+            nodes.push(m);
+            nodes.len() - 1
+        })
+    };
+    let mut elements = Vec::with_capacity(corners.quadrilaterals.len() + corners.triangles.len());
+    for ids in corners.quadrilaterals {
+        let mut element = [ids[0], ids[1], ids[2], ids[3], 0, 0, 0, 0];
+        for k in 0..4 {
+            element[4 + k] = midside_node(ids[k], ids[(k + 1) % 4], &mut nodes);
+        }
+        elements.push(Element::quadrilateral(element));
+    }
+    for ids in corners.triangles {
         let mut element = [ids[0], ids[1], ids[2], 0, 0, 0];
         for k in 0..3 {
-            let (a, b) = (ids[k], ids[(k + 1) % 3]);
-            let edge = (a.min(b), a.max(b));
-            let id = *midside.entry(edge).or_insert_with(|| {
-                let (pa, pb) = (nodes[a], nodes[b]);
-                let mut m = [0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1])];
-                if edge_count[&edge] == 1
-                    && let Some(circle) = circle_at(m)
-                {
-                    let p = circle.project((m[0], m[1]));
-                    m = [p.0, p.1];
-                }
-                nodes.push(m);
-                nodes.len() - 1
-            });
-            element[3 + k] = id;
+            element[3 + k] = midside_node(ids[k], ids[(k + 1) % 3], &mut nodes);
         }
-        elements.push(element);
+        elements.push(Element::triangle(element));
     }
     Mesh { nodes, elements }
 }
@@ -714,6 +1080,7 @@ mod tests {
                 min_angle_deg: 25.0,
                 // As the track model meshes it.
                 improve: false,
+                shape: ElementShape::Triangle,
             },
         )
         .unwrap();
@@ -812,6 +1179,156 @@ mod tests {
                 "{name}"
             );
         }
+    }
+
+    #[test]
+    fn quadrilateral_shape_functions_interpolate_and_sum_to_one() {
+        let kind = ElementKind::Quadrilateral8;
+        for (j, &(xj, ej)) in QUADRILATERAL_NODES.iter().enumerate() {
+            let (n, _) = kind.shape_functions(xj, ej);
+            for (k, &value) in n.iter().enumerate() {
+                let expected = if k == j { 1.0 } else { 0.0 };
+                assert!((value - expected).abs() < 1e-15, "N_{k} at node {j}");
+            }
+        }
+        let step = 1e-6;
+        for &(xi, eta) in &[(0.3, -0.7), (-0.2, 0.1), (0.9, 0.9)] {
+            let (n, d) = kind.shape_functions(xi, eta);
+            assert!((n.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+            assert!(d[0].iter().sum::<f64>().abs() < 1e-14);
+            assert!(d[1].iter().sum::<f64>().abs() < 1e-14);
+            let (plus, _) = kind.shape_functions(xi + step, eta);
+            let (minus, _) = kind.shape_functions(xi - step, eta);
+            let (up, _) = kind.shape_functions(xi, eta + step);
+            let (down, _) = kind.shape_functions(xi, eta - step);
+            for k in 0..8 {
+                assert!((d[0][k] - (plus[k] - minus[k]) / (2.0 * step)).abs() < 1e-8);
+                assert!((d[1][k] - (up[k] - down[k]) / (2.0 * step)).abs() < 1e-8);
+            }
+        }
+    }
+
+    #[test]
+    fn gauss_rule_9_integrates_degree_5_exactly() {
+        // int over [-1, 1]^2 of xi^a eta^b = (2 / (a + 1)) (2 / (b + 1)) for even a, b.
+        let exact_1d = |a: i32| {
+            if a % 2 == 1 {
+                0.0
+            } else {
+                2.0 / f64::from(a + 1)
+            }
+        };
+        for (a, b) in [(0, 0), (1, 2), (4, 0), (2, 2), (5, 4), (4, 4)] {
+            let rule: f64 = QUADRILATERAL_GAUSS_9
+                .iter()
+                .map(|&(x, y, w)| w * x.powi(a) * y.powi(b))
+                .sum();
+            let exact = exact_1d(a) * exact_1d(b);
+            assert!((rule - exact).abs() < 1e-14, "{a} {b}: {rule} vs {exact}");
+        }
+    }
+
+    fn quadrilaterals(h: f64) -> MeshOptions {
+        MeshOptions {
+            max_element_size: h,
+            shape: ElementShape::Quadrilateral,
+            ..MeshOptions::default()
+        }
+    }
+
+    /// The quadrilateral mesher on a rectangle (the lattice fills it with squares), a
+    /// disc, the reference wheel and the UIC54 rail: every element valid, every edge at
+    /// most h, corner angles of the quadrilaterals within 45 degrees of 90, triangles
+    /// within the angle limit, the area exact to the outline's, most of the area in
+    /// quadrilaterals, and fewer nodes than the triangle mesh.
+    #[test]
+    fn quadrilateral_meshes_hold_the_limits() {
+        let rectangle = Outline::parse("0 0\n0.1 0\n0.1 0.04\n0 0.04\n").unwrap();
+        let wheel = crate::wheel::WheelTemplate::default()
+            .build(&crate::wheel::WheelGenes::REFERENCE)
+            .unwrap()
+            .outline;
+        let rail = crate::track::rail_profile::RailProfile::uic54()
+            .outline()
+            .unwrap();
+        let cases = [
+            ("rectangle", &rectangle, 0.007, 0.95, 0.65),
+            ("disc", &disc(0.05), 0.01, 0.5, 0.75),
+            ("wheel", &wheel, 0.014, 0.5, 0.8),
+            ("wheel", &wheel, 0.01, 0.5, 0.7),
+            ("wheel", &wheel, 0.007, 0.6, 0.7),
+            ("wheel", &wheel, 0.005, 0.6, 0.7),
+            ("rail", &rail, 0.01, 0.4, 0.85),
+        ];
+        for (name, outline, h, min_quadrilateral_area, max_node_ratio) in cases {
+            let mesh = mesh_outline(outline, &quadrilaterals(h)).unwrap();
+            let triangles = mesh_outline(
+                outline,
+                &MeshOptions {
+                    max_element_size: h,
+                    ..MeshOptions::default()
+                },
+            )
+            .unwrap();
+            mesh.check(0.5).unwrap();
+            let q = mesh.quality();
+            let exact = outline.properties().area;
+            let quadrilateral_area: f64 = (0..mesh.elements.len())
+                .filter(|&e| mesh.elements[e].kind() == ElementKind::Quadrilateral8)
+                .map(|e| {
+                    QUADRILATERAL_GAUSS_9
+                        .iter()
+                        .map(|&(xi, eta, w)| w * mesh.jacobian(e, xi, eta))
+                        .sum::<f64>()
+                })
+                .sum();
+            let node_ratio = q.nodes as f64 / triangles.nodes.len() as f64;
+            eprintln!(
+                "| {name} | {} | {} | {} | {} | {:.0} % | {:.1} | {:.1} | {:.2} | {:.3} | {:.2} |",
+                h * 1e3,
+                q.elements,
+                q.quadrilaterals,
+                q.nodes,
+                100.0 * quadrilateral_area / exact,
+                q.min_angle_deg,
+                q.max_angle_deg,
+                q.min_jacobian_ratio,
+                q.max_edge * 1e3,
+                node_ratio
+            );
+            assert!(q.max_edge <= 1.0001 * h, "{name} {h}");
+            assert!(
+                q.min_angle_deg >= 24.9 && q.max_angle_deg <= 135.0 + 1e-9,
+                "{name} {h}"
+            );
+            assert!((mesh.area() / exact - 1.0).abs() < 1e-5, "{name} {h}");
+            assert!(
+                quadrilateral_area >= min_quadrilateral_area * exact,
+                "{name} {h}: {quadrilateral_area} of {exact}"
+            );
+            assert!(node_ratio <= max_node_ratio, "{name} {h}: {node_ratio}");
+        }
+    }
+
+    #[test]
+    fn curved_boundaries_are_followed_by_the_quadrilaterals() {
+        // As for the triangles: the area error of the quadratic elements falls at fourth
+        // order in h.
+        let r = 0.05;
+        let exact = PI * r * r;
+        let errors: Vec<f64> = [0.02, 0.01, 0.005]
+            .iter()
+            .map(|&h| {
+                let mesh = mesh_outline(&disc(r), &quadrilaterals(h)).unwrap();
+                mesh.check(0.5).unwrap();
+                (mesh.area() / exact - 1.0).abs()
+            })
+            .collect();
+        assert!(
+            errors[0] / errors[1] > 10.0 && errors[1] / errors[2] > 10.0,
+            "{errors:?}"
+        );
+        assert!(errors[2] < 2e-7, "{errors:?}");
     }
 
     #[test]

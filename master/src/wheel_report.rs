@@ -207,9 +207,11 @@ pub fn write_modal_report(
         },
         "mesh": {
             "elements": quality.elements,
+            "quadrilaterals": quality.quadrilaterals,
             "nodes": quality.nodes,
             "free_dofs": model.dofs(),
             "min_angle_deg": quality.min_angle_deg,
+            "max_angle_deg": quality.max_angle_deg,
             "max_edge_m": quality.max_edge,
             "min_jacobian_ratio": quality.min_jacobian_ratio,
         },
@@ -389,15 +391,16 @@ fn receptance_chart(h: &WheelReceptance) -> LineChart {
 }
 
 /// Legacy VTK (binary, big-endian) unstructured grid: the section's corner nodes revolved
-/// into `slices` wedges around the axis, one displacement vector array per mode (the cos
-/// twin, reconstructed from the section amplitudes and the harmonic).
+/// into `slices` cells around the axis (wedges from triangles, hexahedra from
+/// quadrilaterals), one displacement vector array per mode (the cos twin, reconstructed
+/// from the section amplitudes and the harmonic).
 fn modes_vtk(model: &WheelModel, solution: &ModalSolution, slices: usize) -> Vec<u8> {
     let mesh = &model.mesh;
     let slices = slices.max(3);
     let mut corner = vec![usize::MAX; mesh.nodes.len()];
     let mut corners = Vec::new();
     for el in &mesh.elements {
-        for &node in &el[..3] {
+        for &node in el.corners() {
             if corner[node] == usize::MAX {
                 corner[node] = corners.len();
                 corners.push(node);
@@ -422,13 +425,18 @@ fn modes_vtk(model: &WheelModel, solution: &ModalSolution, slices: usize) -> Vec
         }
     }
     let cells = mesh.elements.len() * slices;
-    out.extend_from_slice(format!("\nCELLS {cells} {}\n", cells * 7).as_bytes());
+    let list: usize = mesh
+        .elements
+        .iter()
+        .map(|el| 1 + 2 * el.corners().len())
+        .sum();
+    out.extend_from_slice(format!("\nCELLS {cells} {}\n", list * slices).as_bytes());
     for s in 0..slices {
         let next = (s + 1) % slices;
         for el in &mesh.elements {
-            out.extend_from_slice(&6i32.to_be_bytes());
+            out.extend_from_slice(&(2 * el.corners().len() as i32).to_be_bytes());
             for base in [s, next] {
-                for &node in &el[..3] {
+                for &node in el.corners() {
                     out.extend_from_slice(
                         &((base * per_slice + corner[node]) as i32).to_be_bytes(),
                     );
@@ -437,8 +445,12 @@ fn modes_vtk(model: &WheelModel, solution: &ModalSolution, slices: usize) -> Vec
         }
     }
     out.extend_from_slice(format!("\nCELL_TYPES {cells}\n").as_bytes());
-    for _ in 0..cells {
-        out.extend_from_slice(&13i32.to_be_bytes());
+    for _ in 0..slices {
+        for el in &mesh.elements {
+            // VTK_WEDGE or VTK_HEXAHEDRON.
+            let kind: i32 = if el.corners().len() == 3 { 13 } else { 12 };
+            out.extend_from_slice(&kind.to_be_bytes());
+        }
     }
     out.extend_from_slice(format!("\nPOINT_DATA {points}\n").as_bytes());
     for (mode, shape) in solution.modes.iter().zip(&solution.shapes) {
@@ -659,13 +671,14 @@ fn stress_map_svg(model: &WheelModel, result: &FatigueResult) -> String {
         result.margin
     );
     for el in &mesh.elements {
-        let values: Vec<f64> = el[..3].iter().map(|&i| range[i]).collect();
+        let values: Vec<f64> = el.corners().iter().map(|&i| range[i]).collect();
         let fill = if values.iter().all(|v| v.is_finite()) {
-            colour(values.iter().sum::<f64>() / 3.0 / top)
+            colour(values.iter().sum::<f64>() / values.len() as f64 / top)
         } else {
             "rgb(215,215,215)".into()
         };
-        let points: Vec<String> = el[..3]
+        let points: Vec<String> = el
+            .corners()
             .iter()
             .map(|&i| format!("{:.2},{:.2}", x(mesh.nodes[i][0]), y(mesh.nodes[i][1])))
             .collect();
@@ -720,22 +733,16 @@ fn stress_map_vtk(model: &WheelModel, result: &FatigueResult) -> String {
     for &[z, r] in &mesh.nodes {
         let _ = writeln!(vtk, "{z} {r} 0");
     }
-    let _ = writeln!(
-        vtk,
-        "CELLS {} {}",
-        mesh.elements.len(),
-        7 * mesh.elements.len()
-    );
+    let list: usize = mesh.elements.iter().map(|el| 1 + el.len()).sum();
+    let _ = writeln!(vtk, "CELLS {} {list}", mesh.elements.len());
     for el in &mesh.elements {
-        let _ = writeln!(
-            vtk,
-            "6 {} {} {} {} {} {}",
-            el[0], el[1], el[2], el[3], el[4], el[5]
-        );
+        let nodes: Vec<String> = el.iter().map(usize::to_string).collect();
+        let _ = writeln!(vtk, "{} {}", el.len(), nodes.join(" "));
     }
     let _ = writeln!(vtk, "CELL_TYPES {}", mesh.elements.len());
-    for _ in &mesh.elements {
-        vtk.push_str("22\n");
+    for el in &mesh.elements {
+        // VTK_QUADRATIC_TRIANGLE or VTK_QUADRATIC_QUAD (the same node order as ours).
+        vtk.push_str(if el.len() == 6 { "22\n" } else { "23\n" });
     }
     let _ = writeln!(vtk, "POINT_DATA {}", mesh.nodes.len());
     for (k, name) in [

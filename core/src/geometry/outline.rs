@@ -328,6 +328,112 @@ impl Outline {
         (points, circles)
     }
 
+    /// As [`Outline::discretise`] with straight edges split, but with the division points
+    /// of every edge and arc taken where possible at the feet of the perpendiculars from
+    /// the `attractors` within `reach` of it (kept at least half a `max_segment` apart and
+    /// from the edge's ends), the gaps between them divided evenly within the limits: a
+    /// lattice of interior points then meets the boundary square on.
+    pub fn discretise_towards(
+        &self,
+        max_segment: f64,
+        max_angle: f64,
+        attractors: &[(f64, f64)],
+        reach: f64,
+    ) -> (Vec<(f64, f64)>, Vec<Option<Circle>>) {
+        let n = self.vertices.len();
+        let mut points = Vec::new();
+        let mut circles = Vec::new();
+        for i in 0..n {
+            let a = self.vertices[i];
+            let b = self.vertices[(i + 1) % n];
+            // The edge as a map from t in [0, 1] to points, its length, the foot parameter
+            // of a point with its distance, and the largest t-step for the angle limit.
+            let (circle, arc) = if a.arc_radius == 0.0 {
+                (None, None)
+            } else {
+                let (cx, cy, start, sweep) = arc_geometry(a, b);
+                let radius = a.arc_radius.abs();
+                (
+                    Some(Circle {
+                        centre: (cx, cy),
+                        radius,
+                    }),
+                    Some((cx, cy, start, sweep, radius)),
+                )
+            };
+            let at = |t: f64| match arc {
+                None => (a.x + t * (b.x - a.x), a.y + t * (b.y - a.y)),
+                Some((cx, cy, start, sweep, radius)) => {
+                    let angle = start + sweep * t;
+                    (cx + radius * angle.cos(), cy + radius * angle.sin())
+                }
+            };
+            let length = match arc {
+                None => (b.x - a.x).hypot(b.y - a.y),
+                Some((.., sweep, radius)) => radius * sweep.abs(),
+            };
+            let foot = |p: (f64, f64)| -> Option<(f64, f64)> {
+                match arc {
+                    None => {
+                        let (dx, dy) = (b.x - a.x, b.y - a.y);
+                        let t = ((p.0 - a.x) * dx + (p.1 - a.y) * dy) / (dx * dx + dy * dy);
+                        let q = at(t);
+                        (0.0..=1.0)
+                            .contains(&t)
+                            .then(|| (t, (p.0 - q.0).hypot(p.1 - q.1)))
+                    }
+                    Some((cx, cy, start, sweep, radius)) => {
+                        let angle = (p.1 - cy).atan2(p.0 - cx);
+                        let mut turned = (angle - start) / sweep;
+                        // The angle modulo a full turn, as a fraction of the sweep.
+                        let turn = std::f64::consts::TAU / sweep.abs();
+                        turned = turned.rem_euclid(turn);
+                        let distance = ((p.0 - cx).hypot(p.1 - cy) - radius).abs();
+                        (turned <= 1.0).then_some((turned, distance))
+                    }
+                }
+            };
+            let max_step = match arc {
+                None => 1.0,
+                Some((.., sweep, _)) => max_angle / sweep.abs(),
+            };
+            let min_gap = 0.5 * max_segment / length;
+            let mut feet: Vec<f64> = attractors
+                .iter()
+                .filter_map(|&p| foot(p))
+                .filter(|&(t, distance)| distance <= reach && t >= min_gap && t <= 1.0 - min_gap)
+                .map(|(t, _)| t)
+                .collect();
+            feet.sort_by(f64::total_cmp);
+            let mut stops = vec![0.0];
+            for t in feet {
+                if t - stops[stops.len() - 1] >= min_gap {
+                    stops.push(t);
+                }
+            }
+            if 1.0 - stops[stops.len() - 1] < min_gap && stops.len() > 1 {
+                stops.pop();
+            }
+            stops.push(1.0);
+            for pair in stops.windows(2) {
+                let (t0, t1) = (pair[0], pair[1]);
+                let pieces = (((t1 - t0) * length / max_segment).ceil() as usize)
+                    .max(((t1 - t0) / max_step).ceil() as usize)
+                    .max(1);
+                for k in 0..pieces {
+                    // The edge's first point is the vertex itself, exactly.
+                    points.push(if t0 == 0.0 && k == 0 {
+                        (a.x, a.y)
+                    } else {
+                        at(t0 + (t1 - t0) * k as f64 / pieces as f64)
+                    });
+                }
+                circles.extend(std::iter::repeat_n(circle, pieces));
+            }
+        }
+        (points, circles)
+    }
+
     /// Section properties of the enclosed area.
     pub fn properties(&self) -> SectionProperties {
         let polygon = self.polygon(0.05e-3);
@@ -458,6 +564,80 @@ fn segments_cross(p: (f64, f64), q: (f64, f64), r: (f64, f64), s: (f64, f64)) ->
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    /// The division towards attractors: every vertex kept, every piece within the length
+    /// and angle limits, every point on the outline (arcs on their circles), and a point at
+    /// the foot of each attractor near an edge, unless another division point is close.
+    #[test]
+    fn division_points_come_to_the_feet_of_nearby_attractors() {
+        // A 100 x 40 rectangle with a 10 mm rounded corner at (100, 40).
+        let o = Outline::from_corners(&[
+            (0.0, 0.0, 0.0),
+            (0.1, 0.0, 0.0),
+            (0.1, 0.04, 0.01),
+            (0.0, 0.04, 0.0),
+        ])
+        .unwrap();
+        let h = 0.007;
+        let attractors: Vec<(f64, f64)> = (1..14)
+            .map(|k| (0.0071 * f64::from(k), 0.003))
+            .chain([(0.097, 0.037), (0.05, 0.02)])
+            .collect();
+        let (points, circles) = o.discretise_towards(h, 30f64.to_radians(), &attractors, 1.2 * h);
+        assert_eq!(points.len(), circles.len());
+        for vertex in &o.vertices {
+            assert!(points.contains(&(vertex.x, vertex.y)), "{vertex:?}");
+        }
+        let n = points.len();
+        for i in 0..n {
+            let (a, b) = (points[i], points[(i + 1) % n]);
+            assert!((b.0 - a.0).hypot(b.1 - a.1) <= h * (1.0 + 1e-12));
+            if let Some(c) = circles[i] {
+                for p in [a, b] {
+                    let r = (p.0 - c.centre.0).hypot(p.1 - c.centre.1);
+                    assert!((r - c.radius).abs() < 1e-12);
+                }
+                let turn = ((a.1 - c.centre.1).atan2(a.0 - c.centre.0)
+                    - (b.1 - c.centre.1).atan2(b.0 - c.centre.0))
+                .abs();
+                assert!(turn <= 30f64.to_radians() + 1e-12);
+            } else {
+                // Straight pieces start on the rectangle's sides.
+                let on_side = |v: f64, side: f64| (v - side).abs() < 1e-15;
+                assert!(
+                    on_side(a.0, 0.0)
+                        || on_side(a.1, 0.0)
+                        || on_side(a.0, 0.1)
+                        || on_side(a.1, 0.04),
+                    "{a:?}"
+                );
+            }
+        }
+        // Feet on the bottom edge (y = 0): x = 7.1 k mm, those at least 3.5 mm from the
+        // corners; the point at (50, 20) mm is out of reach of every edge.
+        for k in 1..14 {
+            let x = 0.0071 * f64::from(k);
+            if x >= 0.5 * h && x <= 0.1 - 0.5 * h {
+                assert!(
+                    points.iter().any(|p| p.1 == 0.0 && (p.0 - x).abs() < 1e-15),
+                    "{x}"
+                );
+            }
+        }
+        assert!(
+            !points
+                .iter()
+                .any(|p| (p.0 - 0.05).abs() < 1e-12 && p.1 > 0.0 && p.1 < 0.04)
+        );
+        // The radial foot on the rounded corner (centre (90, 30) mm, radius 10 mm).
+        let angle = (0.037f64 - 0.03).atan2(0.097 - 0.09);
+        let foot = (0.09 + 0.01 * angle.cos(), 0.03 + 0.01 * angle.sin());
+        assert!(
+            points
+                .iter()
+                .any(|p| (p.0 - foot.0).hypot(p.1 - foot.1) < 1e-12)
+        );
+    }
 
     #[test]
     fn rectangle_properties_are_exact() {

@@ -14,6 +14,7 @@
 use super::sparse::{Cholesky, SymmetricPattern};
 use super::{axpy, dot};
 use nalgebra::{DMatrix, SymmetricEigen};
+use std::cell::RefCell;
 use thiserror::Error;
 
 /// The shifted pencil: solves with `K - sigma M` and products with `M`.
@@ -206,14 +207,15 @@ impl Lanczos {
             }
         };
         // z = Op q = (K - sigma M)^-1 M q.
-        let mut z = mq.clone();
+        let mut z = spare_vector(mq.len());
+        z.copy_from_slice(&mq);
         pencil.solve(&mut z);
         let a = dot(&z, &mq);
         self.alpha.push(a);
         self.basis.push(q);
         self.mass_basis.push(mq);
         self.orthogonalise(&mut z);
-        let mut mz = vec![0.0; z.len()];
+        let mut mz = spare_vector(z.len());
         pencil.mass(&z, &mut mz);
         let b2 = dot(&z, &mz);
         let invariant = b2 <= (1e-14 * a.abs()).powi(2);
@@ -351,6 +353,56 @@ impl Lanczos {
             .map(|i| self.shift + 1.0 / (pairs.theta[i] + pairs.residual[i]))
             .collect();
         Ok(RitzEstimates { upper, lower })
+    }
+}
+
+/// Total length of the vectors kept for reuse on a thread [f64 entries]: 64 MiB.
+const SPARE_VECTOR_ENTRIES: usize = 8 << 20;
+
+thread_local! {
+    /// Basis vectors of the Lanczos runs dropped on this thread. A run adds two vectors
+    /// per step and keeps them to its end; memory fresh from the system costs a page fault
+    /// per 4 KiB on first touch (about 27 per step at 6852 unknowns, a few milliseconds
+    /// per wheel analysis), so later runs take these instead.
+    static SPARE_VECTORS: RefCell<Vec<Vec<f64>>> = const { RefCell::new(Vec::new()) };
+}
+
+/// A vector of `len` entries (contents unspecified) from the spare ones if one fits.
+fn spare_vector(len: usize) -> Vec<f64> {
+    let spare = SPARE_VECTORS.with_borrow_mut(|spare| {
+        while let Some(v) = spare.pop() {
+            if v.capacity() >= len {
+                return Some(v);
+            }
+        }
+        None
+    });
+    match spare {
+        Some(mut v) => {
+            v.resize(len, 0.0);
+            v
+        }
+        None => vec![0.0; len],
+    }
+}
+
+impl Drop for Lanczos {
+    fn drop(&mut self) {
+        let vectors = self
+            .basis
+            .drain(..)
+            .chain(self.mass_basis.drain(..))
+            .chain(self.next.take().into_iter().flat_map(|(q, mq)| [q, mq]));
+        SPARE_VECTORS.with_borrow_mut(|spare| {
+            let mut total: usize = spare.iter().map(Vec::capacity).sum();
+            for v in vectors {
+                total += v.capacity();
+                if total > SPARE_VECTOR_ENTRIES {
+                    break;
+                }
+                spare.push(v);
+            }
+        });
     }
 }
 

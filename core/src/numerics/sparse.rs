@@ -6,7 +6,7 @@
 //! streaming pass over the supernodes of the factor (the eigen-solver's case: memory
 //! bound, with small supernodes), several at once by faer's blocked solve.
 
-use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
@@ -24,10 +24,12 @@ use thiserror::Error;
 pub struct SymmetricPattern {
     dim: usize,
     symbolic: SymbolicSparseColMat<usize>,
-    /// For element e, entry `e * local * local + i * local + j`: storage position of
-    /// local pair (i, j) when it maps to the lower triangle of free dofs, else `NONE`.
+    /// For element e with `n` local dofs, entry `scatter_start[e] + i * n + j`: storage
+    /// position of local pair (i, j) when it maps to the lower triangle of free dofs, else
+    /// `NONE`.
     scatter: Vec<u32>,
-    local: usize,
+    /// Where each element's block of the scatter map starts (`elements + 1` entries).
+    scatter_start: Vec<usize>,
     /// Position of the diagonal entry of each column.
     diagonal: Vec<usize>,
 }
@@ -51,14 +53,15 @@ pub enum SparseError {
 /// graph of nodes that share an element (a third of the size of the dof graph for three
 /// components), each node's free dofs kept together. Dof `components * node + d` is
 /// free index `free[..]`; the free indices are permuted in place.
-pub fn order_free_dofs(
+pub fn order_free_dofs<E: AsRef<[usize]>>(
     nodes: usize,
     components: usize,
-    elements: &[[usize; 6]],
+    elements: &[E],
     free: &mut [Option<usize>],
 ) -> Result<(), SparseError> {
     let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); nodes];
     for element in elements {
+        let element = element.as_ref();
         for &a in element {
             for &b in element {
                 if a != b {
@@ -103,24 +106,28 @@ pub fn order_free_dofs(
 }
 
 impl SymmetricPattern {
-    /// Pattern of element matrices with `local` dofs each: `element_dofs(e)` gives the
-    /// global dof of every local dof, and `free[d]` the free index of global dof `d`
-    /// (`None` for a constrained dof).
+    /// Pattern of element matrices: `element_dofs(e)` gives the global dof of every local
+    /// dof of element `e` (elements may differ in size), and `free[d]` the free index of
+    /// global dof `d` (`None` for a constrained dof).
     pub fn new(
         elements: usize,
-        local: usize,
         element_dofs: impl Fn(usize) -> Vec<usize>,
         free: &[Option<usize>],
     ) -> Result<Self, SparseError> {
         let dim = free.iter().flatten().count();
         // Free index of each element's local dofs, element after element.
-        let mut element_free: Vec<Option<usize>> = Vec::with_capacity(elements * local);
+        let mut element_free: Vec<Option<usize>> = Vec::new();
+        let mut local_start = Vec::with_capacity(elements + 1);
+        let mut scatter_start = Vec::with_capacity(elements + 1);
+        local_start.push(0);
+        scatter_start.push(0);
         for e in 0..elements {
             let dofs = element_dofs(e);
-            debug_assert_eq!(dofs.len(), local);
+            scatter_start.push(scatter_start[e] + dofs.len() * dofs.len());
             element_free.extend(dofs.into_iter().map(|d| free[d]));
+            local_start.push(element_free.len());
         }
-        let element_free = |e: usize| &element_free[e * local..(e + 1) * local];
+        let element_free = |e: usize| &element_free[local_start[e]..local_start[e + 1]];
         // The elements of every free dof (compressed), then each column's rows (the free
         // dofs at or below it in those elements), gathered in one reused buffer.
         let mut start = vec![0usize; dim + 1];
@@ -144,23 +151,32 @@ impl SymmetricPattern {
         let mut row_idx = Vec::new();
         col_ptr.push(0);
         let mut rows = Vec::new();
-        let mut scatter = vec![NONE; elements * local * local];
+        let mut scatter = vec![NONE; scatter_start[elements]];
         // Storage position of each row in the current column (valid for its rows only),
         // and the last column that listed each row (duplicates skipped before the sort).
         let mut position_in_column = vec![0u32; dim];
         let mut listed_in = vec![usize::MAX; dim];
         for column in 0..dim {
             let elements_here = &incident[start[column]..start[column + 1]];
-            rows.clear();
-            for &e in elements_here {
-                for &a in element_free(e).iter().flatten() {
-                    if a >= column && listed_in[a] != column {
-                        listed_in[a] = column;
-                        rows.push(a);
+            // The next dof of the same node lies in the same elements: its rows are the
+            // previous column's without that column itself.
+            let same_elements = column > 0
+                && rows.first() == Some(&(column - 1))
+                && incident[start[column - 1]..start[column]] == *elements_here;
+            if same_elements {
+                rows.remove(0);
+            } else {
+                rows.clear();
+                for &e in elements_here {
+                    for &a in element_free(e).iter().flatten() {
+                        if a >= column && listed_in[a] != column {
+                            listed_in[a] = column;
+                            rows.push(a);
+                        }
                     }
                 }
+                rows.sort_unstable();
             }
-            rows.sort_unstable();
             let first = row_idx.len();
             if first + rows.len() >= NONE as usize {
                 return Err(SparseError::TooLarge(first + rows.len()));
@@ -174,6 +190,7 @@ impl SymmetricPattern {
             // and whose row dof i lies at or below it.
             for &e in elements_here {
                 let dofs = element_free(e);
+                let local = dofs.len();
                 for (j, b) in dofs.iter().enumerate() {
                     if *b != Some(column) {
                         continue;
@@ -182,7 +199,7 @@ impl SymmetricPattern {
                         if let Some(a) = *a
                             && a >= column
                         {
-                            scatter[e * local * local + i * local + j] = position_in_column[a];
+                            scatter[scatter_start[e] + i * local + j] = position_in_column[a];
                         }
                     }
                 }
@@ -199,7 +216,7 @@ impl SymmetricPattern {
             dim,
             symbolic,
             scatter,
-            local,
+            scatter_start,
             diagonal,
         })
     }
@@ -219,7 +236,7 @@ impl SymmetricPattern {
         vec![0.0; self.nnz()]
     }
 
-    /// Adds element `e`'s matrices (row-major, `local x local`) into matrices with this
+    /// Adds element `e`'s matrices (row-major, local dofs x local dofs) into matrices with this
     /// pattern, `matrices[k]` into `values[k]`, in one pass over the element's scatter map.
     pub fn add_element<const K: usize>(
         &self,
@@ -227,8 +244,7 @@ impl SymmetricPattern {
         e: usize,
         matrices: [&[f64]; K],
     ) {
-        let n = self.local;
-        let map = &self.scatter[e * n * n..(e + 1) * n * n];
+        let map = &self.scatter[self.scatter_start[e]..self.scatter_start[e + 1]];
         for (k, &position) in map.iter().enumerate() {
             if position != NONE {
                 for (target, matrix) in values.iter_mut().zip(&matrices) {
@@ -302,9 +318,11 @@ impl SymmetricPattern {
         )
         .map_err(|e| SparseError::Factorization(format!("{e:?}")))?;
         let layout = Arc::new(SupernodalLayout::of(&symbolic)?);
+        let scratch = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
         Ok(CholeskyAnalysis {
             symbolic: Arc::new(symbolic),
             layout,
+            scratch,
         })
     }
 
@@ -339,20 +357,31 @@ impl SymmetricPattern {
     ) -> Result<Cholesky, SparseError> {
         let symbolic = &analysis.symbolic;
         let matrix = SparseColMatRef::new(self.symbolic.as_ref(), values);
-        let mut factor = vec![0.0; symbolic.len_val()];
-        let mut scratch = MemBuffer::try_new(
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-        )
-        .map_err(|_| SparseError::Factorization("out of memory".into()))?;
-        match symbolic.factorize_numeric_llt::<f64>(
-            &mut factor,
-            matrix,
-            Side::Lower,
-            Default::default(),
-            Par::Seq,
-            MemStack::new(&mut scratch),
-            Default::default(),
-        ) {
+        let mut factor = recycled_storage(symbolic.len_val());
+        let outcome = FACTORIZATION_SCRATCH.with_borrow_mut(|kept| {
+            let fits = kept
+                .as_ref()
+                .is_some_and(|(req, _)| req.or(analysis.scratch) == *req);
+            if !fits {
+                let req = kept
+                    .as_ref()
+                    .map_or(analysis.scratch, |(req, _)| req.or(analysis.scratch));
+                let buffer = MemBuffer::try_new(req)
+                    .map_err(|_| SparseError::Factorization("out of memory".into()))?;
+                *kept = Some((req, buffer));
+            }
+            let (_, buffer) = kept.as_mut().expect("a workspace was made");
+            Ok(symbolic.factorize_numeric_llt::<f64>(
+                &mut factor,
+                matrix,
+                Side::Lower,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(buffer),
+                Default::default(),
+            ))
+        })?;
+        match outcome {
             Ok(_) => Ok(Cholesky {
                 inverse_diagonal: analysis.layout.inverse_diagonal(&factor),
                 layout: Arc::clone(&analysis.layout),
@@ -398,34 +427,48 @@ impl NodalMatrix {
             (1..=3).contains(&components),
             "a node carries 1 to 3 components"
         );
-        let mut triplets: Vec<(usize, usize, f64)> = Vec::new();
-        for e in 0..elements {
-            let element = element_nodes(e);
-            let matrix = element_matrix(e);
-            let local = element.len();
-            for (i, &a) in element.iter().enumerate() {
-                for (j, &b) in element.iter().enumerate() {
-                    triplets.push((a, b, matrix[i * local + j]));
-                }
-            }
-        }
-        triplets.sort_unstable_by_key(|&(a, b, _)| (a, b));
-        let mut row_ptr = vec![0; nodes + 1];
-        let mut columns = Vec::with_capacity(triplets.len());
-        let mut values: Vec<f64> = Vec::with_capacity(triplets.len());
-        let mut last = None;
-        for (a, b, v) in triplets {
-            if last == Some((a, b)) {
-                *values.last_mut().expect("an entry was pushed") += v;
-            } else {
-                columns.push(b as u32);
-                values.push(v);
-                row_ptr[a + 1] += 1;
-                last = Some((a, b));
+        // The entries bucketed by row (in element order), then each row sorted by column
+        // and its duplicates summed.
+        let element_lists: Vec<(Vec<usize>, Vec<f64>)> = (0..elements)
+            .map(|e| (element_nodes(e), element_matrix(e)))
+            .collect();
+        let mut start = vec![0usize; nodes + 1];
+        for (element, _) in &element_lists {
+            for &a in element {
+                start[a + 1] += element.len();
             }
         }
         for a in 0..nodes {
-            row_ptr[a + 1] += row_ptr[a];
+            start[a + 1] += start[a];
+        }
+        let mut filled = start.clone();
+        let mut entries = vec![(0u32, 0.0); start[nodes]];
+        for (element, matrix) in &element_lists {
+            let local = element.len();
+            for (i, &a) in element.iter().enumerate() {
+                for (j, &b) in element.iter().enumerate() {
+                    entries[filled[a]] = (b as u32, matrix[i * local + j]);
+                    filled[a] += 1;
+                }
+            }
+        }
+        let mut row_ptr = vec![0; nodes + 1];
+        let mut columns = Vec::with_capacity(entries.len());
+        let mut values: Vec<f64> = Vec::with_capacity(entries.len());
+        for a in 0..nodes {
+            let row = &mut entries[start[a]..start[a + 1]];
+            row.sort_by_key(|&(b, _)| b);
+            let mut last = None;
+            for &(b, v) in row.iter() {
+                if last == Some(b) {
+                    *values.last_mut().expect("an entry was pushed") += v;
+                } else {
+                    columns.push(b);
+                    values.push(v);
+                    last = Some(b);
+                }
+            }
+            row_ptr[a + 1] = columns.len();
         }
         Self {
             components,
@@ -479,6 +522,8 @@ const SOLVE_COLUMNS: usize = 8;
 pub struct CholeskyAnalysis {
     symbolic: Arc<SymbolicCholesky<usize>>,
     layout: Arc<SupernodalLayout>,
+    /// Workspace of a numeric factorization (found by a pass over the supernodes).
+    scratch: StackReq,
 }
 
 /// Where each supernode of a supernodal factor keeps its columns and rows: supernode s
@@ -677,6 +722,62 @@ impl CholeskyAnalysis {
     }
 }
 
+/// Storage of large buffers (factors, the matrices being factorized) dropped on this
+/// thread, for the next ones: a factor is megabytes, and memory fresh from the system
+/// costs a page fault per 4 KiB page on first touch (the reference wheel at 7 mm in 8-node
+/// quadrilaterals: a factorization takes 3.3-3.6 ms in reused storage and 5.5-7.3 ms in
+/// fresh storage, where the analysis keeps several harmonics' factors at once and the
+/// allocator returns them to the system between analyses).
+const RECYCLED_BUFFERS: usize = 16;
+/// Total size of the kept storage [f64 entries]: 64 MiB.
+const RECYCLED_ENTRIES: usize = 8 << 20;
+
+thread_local! {
+    static RECYCLED: RefCell<Vec<Vec<f64>>> = const { RefCell::new(Vec::new()) };
+    /// The numeric factorizations' workspace on this thread, with what it was sized for.
+    static FACTORIZATION_SCRATCH: RefCell<Option<(StackReq, MemBuffer)>> =
+        const { RefCell::new(None) };
+}
+
+/// A buffer of `len` entries (contents unspecified), from the smallest recycled buffer
+/// that holds it if any.
+pub(crate) fn recycled_storage(len: usize) -> Vec<f64> {
+    let reused = RECYCLED.with_borrow_mut(|kept| {
+        let best = (0..kept.len())
+            .filter(|&k| kept[k].capacity() >= len)
+            .min_by_key(|&k| kept[k].capacity())?;
+        Some(kept.swap_remove(best))
+    });
+    match reused {
+        Some(mut storage) => {
+            storage.resize(len, 0.0);
+            storage
+        }
+        None => vec![0.0; len],
+    }
+}
+
+/// Keeps a buffer for reuse, within the limits (the smallest buffers make way for larger
+/// ones).
+pub(crate) fn recycle_storage(storage: Vec<f64>) {
+    if storage.capacity() > RECYCLED_ENTRIES {
+        return;
+    }
+    RECYCLED.with_borrow_mut(|kept| {
+        kept.push(storage);
+        kept.sort_by_key(|v| std::cmp::Reverse(v.capacity()));
+        let mut total = 0;
+        let within = kept
+            .iter()
+            .take_while(|v| {
+                total += v.capacity();
+                total <= RECYCLED_ENTRIES
+            })
+            .count();
+        kept.truncate(within.min(RECYCLED_BUFFERS));
+    });
+}
+
 /// A sparse Cholesky factorization `A = L L^T`.
 pub struct Cholesky {
     layout: Arc<SupernodalLayout>,
@@ -686,6 +787,12 @@ pub struct Cholesky {
     work: RefCell<Vec<f64>>,
     factor: Vec<f64>,
     dim: usize,
+}
+
+impl Drop for Cholesky {
+    fn drop(&mut self) {
+        recycle_storage(std::mem::take(&mut self.factor));
+    }
 }
 
 impl Cholesky {
@@ -720,7 +827,7 @@ mod tests {
     /// tridiagonal [-1 2 -1] (with a 1 at the free end).
     fn chain(n: usize) -> (SymmetricPattern, Vec<f64>) {
         let free: Vec<Option<usize>> = (0..=n).map(|d| d.checked_sub(1)).collect();
-        let pattern = SymmetricPattern::new(n, 2, |e| vec![e, e + 1], &free).unwrap();
+        let pattern = SymmetricPattern::new(n, |e| vec![e, e + 1], &free).unwrap();
         let mut values = pattern.zeros();
         for e in 0..n {
             pattern.add_element([&mut values], e, [&[1.0, -1.0, -1.0, 1.0]]);
@@ -828,7 +935,6 @@ mod tests {
     ) -> (SymmetricPattern, Vec<f64>) {
         let pattern = SymmetricPattern::new(
             mesh.elements.len(),
-            6 * components,
             |e| mesh.element_dofs(e, components),
             free,
         )

@@ -128,7 +128,6 @@ impl RailSlice {
         let free: Vec<Option<usize>> = (0..nodes * NODE_DOFS).map(Some).collect();
         let pattern = SymmetricPattern::new(
             mesh.elements.len(),
-            ELEMENT_DOFS,
             |e| mesh.element_dofs(e, NODE_DOFS),
             &free,
         )?;

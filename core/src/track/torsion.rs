@@ -61,7 +61,7 @@ impl TorsionProperties {
         let nodes = mesh.nodes.len();
         let free: Vec<Option<usize>> = (0..nodes).map(|n| n.checked_sub(1)).collect();
         let pattern =
-            SymmetricPattern::new(mesh.elements.len(), 6, |e| mesh.elements[e].to_vec(), &free)?;
+            SymmetricPattern::new(mesh.elements.len(), |e| mesh.elements[e].to_vec(), &free)?;
         let mut laplacian = pattern.zeros();
         let mut load = vec![0.0; nodes];
         for e in 0..mesh.elements.len() {

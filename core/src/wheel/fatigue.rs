@@ -340,26 +340,22 @@ fn nodal_stresses_of(
     let n = f64::from(harmonic);
     let mut sums = vec![vec![[0.0; 6]; mesh.nodes.len()]; displacements.len()];
     let mut counts = vec![0usize; mesh.nodes.len()];
-    const NATURAL: [(f64, f64); 6] = [
-        (0.0, 0.0),
-        (1.0, 0.0),
-        (0.0, 1.0),
-        (0.5, 0.0),
-        (0.5, 0.5),
-        (0.0, 0.5),
-    ];
+    // Each element's stresses at its nodes. (Extrapolating the 8-node quadrilateral's
+    // from its 2 x 2 Gauss points instead halves the error of Lame's cylinder below but
+    // smooths the fillet's peak on coarse meshes: 303 MPa at 14 mm against 336 MPa here
+    // and 331-334 MPa at 5-10 mm, docs/validation.md.)
     for &e in elements {
         let el = &mesh.elements[e];
-        for (local, &(xi, eta)) in NATURAL.iter().enumerate() {
+        for (local, &(xi, eta)) in el.kind().natural_coordinates().iter().enumerate() {
             let mapped = mesh.map_point(e, xi, eta);
             let (shape, dz, dr) = (mapped.shape, mapped.d_first, mapped.d_second);
             let r = mapped.point[1];
             let node = el[local];
             for (field, displacement) in displacements.iter().enumerate() {
-                // The strains of `strain_matrices` written out (B is sparse): e_r, e_z,
-                // e_t, g_rz, g_rt, g_zt of harmonic n.
+                // The strains e_r, e_z, e_t, g_rz, g_rt, g_zt of harmonic n (module
+                // `axisymmetric`) written out.
                 let mut strain = [0.0; 6];
-                for a in 0..6 {
+                for a in 0..el.len() {
                     let ur = displacement[3 * el[a]];
                     let ut = displacement[3 * el[a] + 1];
                     let uz = displacement[3 * el[a] + 2];
@@ -528,6 +524,7 @@ fn largest_eigenvalue(m: &Matrix3<f64>) -> f64 {
 mod tests {
     use super::*;
     use crate::geometry::Outline;
+    use crate::mesh::ElementShape;
     use crate::wheel::modal::ModalOptions;
     use crate::wheel::section::{WheelGenes, WheelSection, WheelTemplate};
 
@@ -559,16 +556,24 @@ mod tests {
     /// Lame's solution, sigma_r = A - B / r^2, sigma_theta = A + B / r^2, sigma_z = 0.
     #[test]
     fn thick_cylinder_under_pressure_matches_lame() {
-        let coarse = lame_error(0.01);
-        let fine = lame_error(0.005);
-        eprintln!(
-            "Lame: largest nodal stress error {coarse:.2e} p at h = 10 mm, {fine:.2e} p at 5 mm"
-        );
-        assert!(fine < 3e-3, "{fine}");
-        assert!(coarse / fine > 3.0, "{coarse} {fine}");
+        // Tolerances at 5 mm and the least error ratio from 10 to 5 mm, per element kind
+        // (the 8-node quadrilateral's stresses at its corners converge at second order
+        // with a larger constant than the 6-node triangle's).
+        for (shape, tolerance, ratio) in [
+            (ElementShape::Triangle, 3e-3, 3.0),
+            (ElementShape::Quadrilateral, 6e-3, 2.5),
+        ] {
+            let coarse = lame_error(0.01, shape);
+            let fine = lame_error(0.005, shape);
+            eprintln!(
+                "Lame, {shape:?}: largest nodal stress error {coarse:.2e} p at h = 10 mm, {fine:.2e} p at 5 mm"
+            );
+            assert!(fine < tolerance, "{shape:?}: {fine}");
+            assert!(coarse / fine > ratio, "{shape:?}: {coarse} {fine}");
+        }
     }
 
-    fn lame_error(h: f64) -> f64 {
+    fn lame_error(h: f64, element_shape: ElementShape) -> f64 {
         let (a, b, length, p) = (0.1, 0.2, 0.05, 1e6);
         let outline = Outline::from_corners(&[
             (0.0, a, 0.0),
@@ -590,6 +595,7 @@ mod tests {
         };
         let options = ModalOptions {
             max_element_size: h,
+            element_shape,
             clamp_bore: false,
             ..ModalOptions::default()
         };

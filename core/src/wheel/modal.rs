@@ -13,12 +13,13 @@
 //! Modes are normalised to unit modal mass over the full 3D wheel.
 
 use crate::axisymmetric::{Material, element_parts};
-use crate::mesh::{Mesh, MeshError, MeshOptions, mesh_outline};
+use crate::mesh::{ElementShape, Mesh, MeshError, MeshOptions, mesh_outline};
 use crate::numerics::lanczos::{
     Lanczos, LanczosError, LanczosOptions, RitzEstimates, ShiftedPencil,
 };
 use crate::numerics::sparse::{
     Cholesky, CholeskyAnalysis, NodalMatrix, SparseError, SymmetricPattern, order_free_dofs,
+    recycle_storage, recycled_storage,
 };
 use crate::wheel::section::WheelSection;
 use serde::{Deserialize, Serialize};
@@ -77,6 +78,9 @@ pub struct ModalOptions {
     pub max_element_size: f64,
     /// Smallest triangle angle the mesher aims for [degrees].
     pub min_angle_deg: f64,
+    /// The elements: "quadrilateral" (8-node quadrilaterals as the thesis's SOLID273,
+    /// 6-node triangles where none fits; the default) or "triangle" (6-node triangles).
+    pub element_shape: ElementShape,
     /// Harmonics 0..=max_harmonic are analysed (n_f = 12).
     pub max_harmonic: u32,
     pub modes: ModeSelection,
@@ -93,6 +97,7 @@ impl Default for ModalOptions {
         Self {
             max_element_size: 0.007,
             min_angle_deg: 25.0,
+            element_shape: ElementShape::Quadrilateral,
             max_harmonic: 12,
             modes: ModeSelection::Lowest { count: 48 },
             damping: ModalDamping::default(),
@@ -522,6 +527,7 @@ impl WheelModel {
                 max_element_size: options.max_element_size,
                 min_angle_deg: options.min_angle_deg,
                 improve: true,
+                shape: options.element_shape,
             },
         )?;
         timings.mesh = start.elapsed();
@@ -543,27 +549,29 @@ impl WheelModel {
         // of every harmonic work on the matrices as assembled.
         order_free_dofs(mesh.nodes.len(), 3, &mesh.elements, &mut free)?;
         let pattern =
-            SymmetricPattern::new(mesh.elements.len(), 18, |e| mesh.element_dofs(e, 3), &free)?;
+            SymmetricPattern::new(mesh.elements.len(), |e| mesh.element_dofs(e, 3), &free)?;
         let mut k_parts = [pattern.zeros(), pattern.zeros(), pattern.zeros()];
         let mut mass = pattern.zeros();
         let mut scalar_masses = Vec::with_capacity(mesh.elements.len());
         for e in 0..mesh.elements.len() {
             let parts = element_parts(&mesh, e, material);
             let [k0, k1, k2] = &mut k_parts;
+            let size = parts.dofs * parts.dofs;
             pattern.add_element(
                 [k0, k1, k2, &mut mass],
                 e,
                 [
-                    parts.k0.as_flattened(),
-                    parts.k1.as_flattened(),
-                    parts.k2.as_flattened(),
-                    parts.m.as_flattened(),
+                    &parts.k0[..size],
+                    &parts.k1[..size],
+                    &parts.k2[..size],
+                    &parts.m[..size],
                 ],
             );
             // The radial component's block: the same for the other two.
+            let nodes = parts.dofs / 3;
             scalar_masses.push(
-                (0..36)
-                    .map(|k| parts.m[3 * (k / 6)][3 * (k % 6)])
+                (0..nodes * nodes)
+                    .map(|k| parts.m[3 * (k / nodes) * parts.dofs + 3 * (k % nodes)])
                     .collect::<Vec<f64>>(),
             );
         }
@@ -647,24 +655,26 @@ impl WheelModel {
         self.combination(harmonic, n, n * n, shift)
     }
 
-    /// The entries of `c_n (K0 + a K1 + b K2 - shift M)` on the pattern.
+    /// The entries of `c_n (K0 + a K1 + b K2 - shift M)` on the pattern, in recycled
+    /// storage (to be recycled again once factorized).
     fn combination(&self, harmonic: u32, a: f64, b: f64, shift: f64) -> Vec<f64> {
         let c = crate::axisymmetric::circumferential_factor(harmonic);
-        (0..self.mass.len())
-            .map(|p| {
-                c * (self.k_parts[0][p] + a * self.k_parts[1][p] + b * self.k_parts[2][p]
-                    - shift * self.mass[p])
-            })
-            .collect()
+        let mut values = recycled_storage(self.mass.len());
+        for (p, value) in values.iter_mut().enumerate() {
+            *value = c
+                * (self.k_parts[0][p] + a * self.k_parts[1][p] + b * self.k_parts[2][p]
+                    - shift * self.mass[p]);
+        }
+        values
     }
 
     /// Factorizes the shifted stiffness of one harmonic; returns the solver and the time.
     fn harmonic_solver(&self, harmonic: u32) -> Result<(HarmonicSolver, Duration), ModalError> {
         let start = Instant::now();
-        let factor = self.pattern.factorize(
-            &self.analysis,
-            &self.shifted_stiffness(harmonic, self.shift),
-        )?;
+        let values = self.shifted_stiffness(harmonic, self.shift);
+        let factor = self.pattern.factorize(&self.analysis, &values);
+        recycle_storage(values);
+        let factor = factor?;
         Ok((
             HarmonicSolver {
                 harmonic,
@@ -681,7 +691,9 @@ impl WheelModel {
     fn definite_above(&self, harmonic: u32, shift: f64) -> Result<(bool, Duration), ModalError> {
         let start = Instant::now();
         let shifted = self.shifted_stiffness(harmonic, shift);
-        match self.pattern.factorize(&self.analysis, &shifted) {
+        let factor = self.pattern.factorize(&self.analysis, &shifted);
+        recycle_storage(shifted);
+        match factor {
             Ok(_) => Ok((true, start.elapsed())),
             Err(SparseError::NotPositiveDefinite) => Ok((false, start.elapsed())),
             Err(other) => Err(other.into()),
@@ -709,7 +721,9 @@ impl WheelModel {
         let start = Instant::now();
         let (n, m) = (f64::from(first), f64::from(last));
         let tangent = self.combination(last, m, 2.0 * n * m - n * n, shift);
-        match self.pattern.factorize(&self.analysis, &tangent) {
+        let factor = self.pattern.factorize(&self.analysis, &tangent);
+        recycle_storage(tangent);
+        match factor {
             Ok(_) => Ok((true, start.elapsed())),
             Err(SparseError::NotPositiveDefinite) => Ok((false, start.elapsed())),
             Err(other) => Err(other.into()),
@@ -868,9 +882,12 @@ impl WheelModel {
                 .collect();
             self.cut_of(&upper, &weight)
         };
-        // Two per harmonic already give 2 + 4 N estimates (counting pairs twice), enough
-        // for a first estimate of the cut.
-        let initial = 2;
+        // Five per harmonic: two would already give 2 + 4 N estimates (counting pairs
+        // twice), enough for a first estimate of the cut, but each later return to a
+        // harmonic reads its factor from memory again (the factors of all the harmonics do
+        // not stay in cache); with five the sweeps return less often (the reference wheel
+        // at 7 mm in quadrilaterals: 148-154 ms against 158-161 ms, the same 106 steps).
+        let initial = 5;
         // `None`: a harmonic shown to have no eigenvalue below the cut.
         let mut solvers: Vec<Option<HarmonicSolver>> = Vec::with_capacity(harmonics as usize);
         let mut estimates: Vec<RitzEstimates> = Vec::with_capacity(harmonics as usize);
@@ -1100,10 +1117,11 @@ impl WheelModel {
             let (k, _) = crate::axisymmetric::element_parts(&self.mesh, e, &self.material)
                 .matrices(harmonic);
             let dofs = self.mesh.element_dofs(e, 3);
-            for i in 0..18 {
+            let size = dofs.len();
+            for i in 0..size {
                 let mut sum = 0.0;
-                for j in 0..18 {
-                    sum += k[i][j] * u[dofs[j]];
+                for j in 0..size {
+                    sum += k[i * size + j] * u[dofs[j]];
                 }
                 y[dofs[i]] += sum;
             }
