@@ -123,6 +123,8 @@ pub struct Lanczos {
     next: Option<(Vec<f64>, Vec<f64>)>,
     /// The norm of the last residual (0 on an invariant subspace).
     last_beta: f64,
+    /// A direction the first basis vector leans towards.
+    start: Option<Vec<f64>>,
 }
 
 /// The Ritz pairs of the current tridiagonal matrix T: theta descending, the
@@ -145,7 +147,32 @@ impl Lanczos {
             beta: Vec::new(),
             next: None,
             last_beta: 0.0,
+            start: None,
         }
+    }
+
+    /// Leans the first basis vector towards `start` (a guess of the wanted eigenvectors'
+    /// span; a random part is added).
+    pub fn with_start(mut self, start: Vec<f64>) -> Self {
+        self.start = Some(start);
+        self
+    }
+
+    /// The sum of the current Ritz vectors of the `count` largest Ritz values (the lowest
+    /// eigenvalues), a start for a neighbouring problem.
+    pub fn ritz_vector_sum(&self, count: usize) -> Option<Vec<f64>> {
+        if self.steps() == 0 {
+            return None;
+        }
+        let pairs = self.ritz_pairs();
+        let n = self.basis[0].len();
+        let mut sum = vec![0.0; n];
+        for i in 0..count.min(pairs.theta.len()) {
+            for (j, v) in self.basis.iter().enumerate() {
+                axpy(pairs.vectors[(j, i)], v, &mut sum);
+            }
+        }
+        Some(sum)
     }
 
     /// Steps taken so far (= solves with the shifted matrix).
@@ -182,6 +209,19 @@ impl Lanczos {
     ) -> Result<(Vec<f64>, Vec<f64>), LanczosError> {
         let n = pencil.dim();
         let mut z = random_vector(&mut self.rng, n);
+        if self.basis.is_empty()
+            && let Some(start) = self.start.take()
+        {
+            // The given direction, with a random part of a third of its length: every
+            // eigenvector keeps a component in the start, so none is missed.
+            let (random, given) = (dot(&z, &z).sqrt(), dot(&start, &start).sqrt());
+            if given > 0.0 && start.len() == n {
+                let factor = START_OVER_RANDOM * random / given;
+                for (zi, si) in z.iter_mut().zip(&start) {
+                    *zi += factor * si;
+                }
+            }
+        }
         self.orthogonalise(&mut z);
         let mut mz = vec![0.0; n];
         pencil.mass(&z, &mut mz);
@@ -406,6 +446,9 @@ impl Drop for Lanczos {
     }
 }
 
+/// Length of a given start direction relative to the random part added to it.
+const START_OVER_RANDOM: f64 = 3.0;
+
 /// Length of the blocks in which the orthogonalisation subtracts the basis vectors.
 const BLOCK: usize = 1024;
 
@@ -589,6 +632,46 @@ mod tests {
         );
         for (ours, theirs) in pairs.values.iter().zip(&exact) {
             assert!((ours - theirs).abs() <= 1e-8 * theirs, "{ours} vs {theirs}");
+        }
+    }
+
+    /// A start leaning towards the wanted eigenvectors (here the Ritz vectors of a loose run
+    /// on a stiffer chain, as the wheel uses the last harmonic's) takes fewer steps to the
+    /// same eigenpairs; a start along one eigenvector alone still finds the others (the
+    /// random part), in order.
+    #[test]
+    fn a_start_direction_saves_steps_and_misses_no_eigenvalue() {
+        let chain = Chain::new(300, 0.0, true);
+        let exact = reference(&chain);
+        let plain = Lanczos::new(0.0, LanczosOptions::default())
+            .smallest(&chain, 6)
+            .unwrap();
+        // A neighbouring problem: the chain with 10 % stiffer springs.
+        let mut stiffer = Chain::new(300, 0.0, true);
+        stiffer.k *= 1.1;
+        stiffer.shifted_inverse /= 1.1;
+        let mut neighbour = Lanczos::new(0.0, LanczosOptions::default());
+        neighbour.estimates(&stiffer, 6, 1e-3).unwrap();
+        let start = neighbour.ritz_vector_sum(6).unwrap();
+        let led = Lanczos::new(0.0, LanczosOptions::default())
+            .with_start(start)
+            .smallest(&chain, 6)
+            .unwrap();
+        assert!(led.steps < plain.steps, "{} vs {}", led.steps, plain.steps);
+        // Along the fourth eigenvector alone: the three below are found as well.
+        let single = Lanczos::new(0.0, LanczosOptions::default())
+            .smallest(&chain, 4)
+            .unwrap()
+            .vectors[3]
+            .clone();
+        let along_one = Lanczos::new(0.0, LanczosOptions::default())
+            .with_start(single)
+            .smallest(&chain, 6)
+            .unwrap();
+        for pairs in [&plain, &led, &along_one] {
+            for (ours, theirs) in pairs.values.iter().zip(&exact) {
+                assert!((ours - theirs).abs() <= 1e-8 * theirs, "{ours} vs {theirs}");
+            }
         }
     }
 
