@@ -124,16 +124,20 @@ impl ElementParts {
 /// dr_a dz_c, P_ac = int dr_a n_c, Q_ac = int dz_a n_c, L = lambda + 2 mu:
 ///
 /// ```text
-/// K0_ac = | L A + lambda (P_ac + P_ca) + L R + mu Z   0                              lambda (X_ac + Q_ca) + mu X_ca |
-///         | 0                                         mu (A - P_ac - P_ca + R + Z)   0                              |
-///         | lambda (X_ca + Q_ac) + mu X_ac            0                              L Z + mu A                     |
-/// K1_ac = | 0                                 lambda P_ac - mu P_ca + (L + mu) R   0                       |
-///         | lambda P_ca - mu P_ac + (L + mu) R   0                                 lambda Q_ca - mu Q_ac   |
-///         | 0                                 lambda Q_ac - mu Q_ca                0                       |
-/// K2_ac = diag(mu R, L R, mu R)
+/// K0_ac(r, r) = L A + lambda (P_ac + P_ca) + L R + mu Z
+/// K0_ac(r, z) = lambda (X_ac + Q_ca) + mu X_ca
+/// K0_ac(t, t) = mu (A - P_ac - P_ca + R + Z)
+/// K0_ac(z, r) = lambda (X_ca + Q_ac) + mu X_ac
+/// K0_ac(z, z) = L Z + mu A
+/// K1_ac(r, t) = lambda P_ac - mu P_ca + (L + mu) R
+/// K1_ac(t, r) = lambda P_ca - mu P_ac + (L + mu) R
+/// K1_ac(t, z) = lambda Q_ca - mu Q_ac
+/// K1_ac(z, t) = lambda Q_ac - mu Q_ca
+/// K2_ac       = diag(mu R, L R, mu R)
 /// ```
 ///
-/// (the tests check this against the products of the strain-displacement matrices).
+/// (r, t, z: the U_r, U_theta, U_z dofs of nodes a and c; all other entries zero; the
+/// tests check this against the products of the strain-displacement matrices).
 pub fn element_parts(mesh: &Mesh, e: usize, material: &Material) -> ElementParts {
     let kind = mesh.elements[e].kind();
     let nodes = kind.nodes();

@@ -236,8 +236,8 @@ impl SymmetricPattern {
         vec![0.0; self.nnz()]
     }
 
-    /// Adds element `e`'s matrices (row-major, local dofs x local dofs) into matrices with this
-    /// pattern, `matrices[k]` into `values[k]`, in one pass over the element's scatter map.
+    /// Adds element `e`'s matrices (row-major, square in its local dofs) into matrices with
+    /// this pattern, `matrices[k]` into `values[k]`, in one pass over its scatter map.
     pub fn add_element<const K: usize>(
         &self,
         mut values: [&mut [f64]; K],
