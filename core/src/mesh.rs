@@ -601,10 +601,7 @@ pub fn mesh_outline(outline: &Outline, options: &MeshOptions) -> Result<Mesh, Me
             message: "must lie between 0 and 30 degrees",
         });
     }
-    // Quadratic elements with mid-side nodes on the arc follow a 30-degree piece of arc
-    // closely (geometric error below 1e-4 of the radius); finer pieces would only force
-    // tiny elements into small fillets.
-    let (points, circles) = outline.discretise(h, 30f64.to_radians(), true);
+    let (points, circles) = outline.discretise(h, ARC_PIECE_ANGLE_DEG.to_radians(), true);
     let props = outline.properties();
     let budget =
         ((props.area / (0.25 * 3f64.sqrt() * h * h)) * 8.0) as usize + 10 * points.len() + 1000;
@@ -646,6 +643,11 @@ pub fn mesh_outline(outline: &Outline, options: &MeshOptions) -> Result<Mesh, Me
     Ok(build(&triangles, &points, &circles, h))
 }
 
+/// Largest angle of a boundary piece on an arc [degrees]: quadratic elements with mid-side
+/// nodes on the arc follow a 30-degree piece closely (geometric error below 1e-4 of the
+/// radius); finer pieces would only force tiny elements into small fillets.
+const ARC_PIECE_ANGLE_DEG: f64 = 30.0;
+
 /// Spacing of the square lattice of the quadrilateral mesher, as a fraction of h (below 1
 /// so that the lattice's squares pass the edge limit after rounding).
 const SQUARE_SPACING: f64 = 0.99;
@@ -663,8 +665,12 @@ fn mesh_quadrilaterals(
 ) -> Result<Mesh, MeshError> {
     let h = options.max_element_size;
     let seeds = square_lattice_seeds(uniform, SQUARE_SPACING * h, SQUARE_CLEARANCE * h);
-    let (points, circles) =
-        outline.discretise_towards(h, 30f64.to_radians(), &seeds, SQUARE_REACH * h);
+    let (points, circles) = outline.discretise_towards(
+        h,
+        ARC_PIECE_ANGLE_DEG.to_radians(),
+        &seeds,
+        SQUARE_REACH * h,
+    );
     // The lattice's squares are two right triangles each, with a diagonal of sqrt(2) h.
     let triangles = triangulate(
         &points,

@@ -668,6 +668,13 @@ impl WheelModel {
         values
     }
 
+    /// Factorizes matrix values on the pattern, then recycles their storage.
+    fn factorize(&self, values: Vec<f64>) -> Result<Cholesky, SparseError> {
+        let factor = self.pattern.factorize(&self.analysis, &values);
+        recycle_storage(values);
+        factor
+    }
+
     /// Factorizes the shifted stiffness of one harmonic; returns the solver and the time.
     fn harmonic_solver(&self, harmonic: u32) -> Result<(HarmonicSolver, Duration), ModalError> {
         self.harmonic_solver_from(harmonic, None)
@@ -680,18 +687,16 @@ impl WheelModel {
         start_vector: Option<Vec<f64>>,
     ) -> Result<(HarmonicSolver, Duration), ModalError> {
         let start = Instant::now();
-        let values = self.shifted_stiffness(harmonic, self.shift);
-        let factor = self.pattern.factorize(&self.analysis, &values);
-        recycle_storage(values);
-        let factor = factor?;
+        let factor = self.factorize(self.shifted_stiffness(harmonic, self.shift))?;
+        let lanczos = Lanczos::new(self.shift, LanczosOptions::default());
         Ok((
             HarmonicSolver {
                 harmonic,
                 factor,
                 mass_scale: crate::axisymmetric::circumferential_factor(harmonic),
                 lanczos: match start_vector {
-                    Some(v) => Lanczos::new(self.shift, LanczosOptions::default()).with_start(v),
-                    None => Lanczos::new(self.shift, LanczosOptions::default()),
+                    Some(v) => lanczos.with_start(v),
+                    None => lanczos,
                 },
             },
             start.elapsed(),
@@ -702,10 +707,7 @@ impl WheelModel {
     /// eigenvalue lies below `shift`: Sylvester's law of inertia), with the time taken.
     fn definite_above(&self, harmonic: u32, shift: f64) -> Result<(bool, Duration), ModalError> {
         let start = Instant::now();
-        let shifted = self.shifted_stiffness(harmonic, shift);
-        let factor = self.pattern.factorize(&self.analysis, &shifted);
-        recycle_storage(shifted);
-        match factor {
+        match self.factorize(self.shifted_stiffness(harmonic, shift)) {
             Ok(_) => Ok((true, start.elapsed())),
             Err(SparseError::NotPositiveDefinite) => Ok((false, start.elapsed())),
             Err(other) => Err(other.into()),
@@ -732,10 +734,7 @@ impl WheelModel {
         debug_assert!(last > first);
         let start = Instant::now();
         let (n, m) = (f64::from(first), f64::from(last));
-        let tangent = self.combination(last, m, 2.0 * n * m - n * n, shift);
-        let factor = self.pattern.factorize(&self.analysis, &tangent);
-        recycle_storage(tangent);
-        match factor {
+        match self.factorize(self.combination(last, m, 2.0 * n * m - n * n, shift)) {
             Ok(_) => Ok((true, start.elapsed())),
             Err(SparseError::NotPositiveDefinite) => Ok((false, start.elapsed())),
             Err(other) => Err(other.into()),
@@ -898,7 +897,8 @@ impl WheelModel {
         // twice), enough for a first estimate of the cut, but each later return to a
         // harmonic reads its factor from memory again (the factors of all the harmonics do
         // not stay in cache); with five the sweeps return less often (the reference wheel
-        // at 7 mm in quadrilaterals: 148-154 ms against 158-161 ms, the same 106 steps).
+        // at 7 mm in quadrilaterals, before the start directions below: 148-154 ms against
+        // 158-161 ms, the same 106 steps).
         let initial = 5;
         // `None`: a harmonic shown to have no eigenvalue below the cut.
         let mut solvers: Vec<Option<HarmonicSolver>> = Vec::with_capacity(harmonics as usize);
