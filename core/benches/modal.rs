@@ -1,7 +1,9 @@
 //! Benchmark of the per-candidate modal analysis: the reference wheel (Table 3.2) at the
 //! default options (8-node quadrilaterals, h = 7 mm, n = 0..12, lowest 48 modes), by
 //! stage, beside the same in 6-node triangles, then both at 10 mm and 14 mm (the studies'
-//! setting). Run with `cargo bench -p quietwheel-core --bench modal`.
+//! setting). Run with `cargo bench -p quietwheel-core --bench modal`. Two fixed kernels
+//! before and after (a memory-bound triad and a latency-bound multiply-add chain) record
+//! how fast the machine was at the time, since a shared machine drifts.
 
 use quietwheel_core::axisymmetric::Material;
 use quietwheel_core::mesh::ElementShape;
@@ -52,7 +54,9 @@ fn report(section: &WheelSection, h: f64, element_shape: ElementShape) {
         size.4
     );
     println!(
-        "  median of {RUNS}: total {total:.1} ms = mesh {:.1} + assembly {:.1} + factorization {:.1} + eigen-solve {:.1} + identification {:.1} ms; {factorizations} factorizations, {solves} shifted solves",
+        "  median of {RUNS}: total {total:.1} ms (fastest {:.1}, slowest {:.1}) = mesh {:.1} + assembly {:.1} + factorization {:.1} + eigen-solve {:.1} + identification {:.1} ms; {factorizations} factorizations, {solves} shifted solves",
+        samples[0].0,
+        samples[RUNS - 1].0,
         ms(t.mesh),
         ms(t.assembly),
         ms(t.factorization),
@@ -61,7 +65,39 @@ fn report(section: &WheelSection, h: f64, element_shape: ElementShape) {
     );
 }
 
+/// The state of the machine: best of 10 triads `c = a + 1.5 b` over three 16 MiB
+/// vectors [GB/s] and best of 5 chains of 2e7 dependent multiply-adds [ms].
+fn machine_state(when: &str) {
+    let n = 2 << 20;
+    let (a, b, mut c) = (vec![1.0f64; n], vec![2.0f64; n], vec![0.0f64; n]);
+    let mut triad = f64::INFINITY;
+    for _ in 0..10 {
+        let start = Instant::now();
+        for ((ci, ai), bi) in c.iter_mut().zip(&a).zip(&b) {
+            *ci = ai + 1.5 * bi;
+        }
+        std::hint::black_box(&c);
+        triad = triad.min(start.elapsed().as_secs_f64());
+    }
+    let mut chain = f64::INFINITY;
+    for _ in 0..5 {
+        let start = Instant::now();
+        let mut x = std::hint::black_box(1.0f64);
+        for _ in 0..20_000_000 {
+            x = x * 0.999_999_9 + 1e-9;
+        }
+        std::hint::black_box(x);
+        chain = chain.min(start.elapsed().as_secs_f64());
+    }
+    println!(
+        "machine {when}: triad {:.1} GB/s, multiply-add chain {:.1} ms",
+        3.0 * 8.0 * n as f64 / triad / 1e9,
+        chain * 1e3
+    );
+}
+
 fn main() {
+    machine_state("before");
     let section = WheelTemplate::default()
         .build(&WheelGenes::REFERENCE)
         .expect("reference wheel");
@@ -88,4 +124,5 @@ fn main() {
         report(&section, h, ElementShape::Quadrilateral);
         report(&section, h, ElementShape::Triangle);
     }
+    machine_state("after");
 }
