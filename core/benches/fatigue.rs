@@ -3,7 +3,7 @@
 //! analysis's factorizations (as the evaluation pipeline does) and on its own. Run with
 //! `cargo bench -p quietwheel-core --bench fatigue`.
 
-use quietwheel_core::axisymmetric::Material;
+use quietwheel_core::fe::material::Material;
 use quietwheel_core::wheel::fatigue::{FatigueConfig, fatigue_check};
 use quietwheel_core::wheel::modal::{ModalOptions, WheelModel};
 use quietwheel_core::wheel::{WheelGenes, WheelTemplate};

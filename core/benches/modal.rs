@@ -5,7 +5,7 @@
 //! before and after (a memory-bound triad and a latency-bound multiply-add chain) record
 //! how fast the machine was at the time, since a shared machine drifts.
 
-use quietwheel_core::axisymmetric::Material;
+use quietwheel_core::fe::material::Material;
 use quietwheel_core::mesh::ElementShape;
 use quietwheel_core::wheel::modal::{ModalOptions, StageTimings, WheelModel};
 use quietwheel_core::wheel::{WheelGenes, WheelSection, WheelTemplate};
@@ -28,8 +28,8 @@ fn report(section: &WheelSection, h: f64, element_shape: ElementShape) {
         let solution = model.solve().expect("modes");
         let total = start.elapsed().as_secs_f64() * 1e3;
         size = (
-            model.mesh.elements.len(),
-            model.mesh.nodes.len(),
+            model.mesh().elements.len(),
+            model.mesh().nodes.len(),
             model.dofs(),
             model.nonzeros(),
             model.factor_nonzeros(),

@@ -7,7 +7,7 @@
 use quietwheel_core::acoustics::roughness::RoughnessSpectrum;
 use quietwheel_core::acoustics::track_noise::{Air, track_radiation};
 use quietwheel_core::acoustics::wheel_noise::{RollingConfig, RollingSetup, wheel_noise};
-use quietwheel_core::axisymmetric::Material;
+use quietwheel_core::fe::material::Material;
 use quietwheel_core::track::{TimoshenkoTrack, TrackConfig};
 use quietwheel_core::wheel::modal::{ModalOptions, WheelModel};
 use quietwheel_core::wheel::{WheelGenes, WheelTemplate};

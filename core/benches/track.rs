@@ -3,9 +3,10 @@
 //! model of UIC54 (10 mm mesh) by stage: mesh and matrices, reduced basis, and the waves
 //! and receptances of every line. Run with `cargo bench -p quietwheel-core --bench track`.
 
+use quietwheel_core::fe::material::Material;
 use quietwheel_core::track::deformable::DeformableTrack;
 use quietwheel_core::track::rail_profile::RailProfile;
-use quietwheel_core::track::slice::{RailMaterial, RailSlice};
+use quietwheel_core::track::slice::RailSlice;
 use quietwheel_core::track::{TimoshenkoTrack, TrackConfig};
 use std::hint::black_box;
 use std::time::Instant;
@@ -34,7 +35,7 @@ fn main() {
 
     let outline = RailProfile::uic54().outline().expect("UIC54 outline");
     let options = &config.deformable;
-    let material = RailMaterial {
+    let material = Material {
         youngs_modulus: config.rail.youngs_modulus,
         poisson_ratio: config.rail.poisson_ratio,
         density: config.rail.density,

@@ -10,7 +10,7 @@
 //! `cost_ms` adds a fixed wall time per evaluation to mimic an expensive evaluation in
 //! distribution tests; it does not change the values.
 
-use crate::evaluation::{Evaluator, Outcome};
+use crate::evaluation::{Evaluator, Objectives, Outcome};
 use crate::genome::GenomeSchema;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -66,10 +66,31 @@ fn simulate_cost(cost_ms: u64) {
     }
 }
 
-/// Objective values of [`ConstrainedRastrigin`], in order.
-pub const RASTRIGIN_OBJECTIVES: [&str; 2] = ["rastrigin", "sum"];
-/// Objective values of [`ConstrainedHimmelblau`], in order.
-pub const HIMMELBLAU_OBJECTIVES: [&str; 2] = ["himmelblau", "radius"];
+/// Objectives of [`ConstrainedRastrigin`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RastriginObjectives {
+    pub rastrigin: f64,
+    pub sum: f64,
+}
+
+impl Objectives for RastriginObjectives {
+    fn named(&self) -> Vec<(&'static str, f64)> {
+        vec![("rastrigin", self.rastrigin), ("sum", self.sum)]
+    }
+}
+
+/// Objectives of [`ConstrainedHimmelblau`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HimmelblauObjectives {
+    pub himmelblau: f64,
+    pub radius: f64,
+}
+
+impl Objectives for HimmelblauObjectives {
+    fn named(&self) -> Vec<(&'static str, f64)> {
+        vec![("himmelblau", self.himmelblau), ("radius", self.radius)]
+    }
+}
 
 pub struct ConstrainedRastrigin {
     schema: GenomeSchema,
@@ -107,10 +128,11 @@ impl Evaluator for ConstrainedRastrigin {
                 diagnostics,
             };
         }
-        Outcome::Feasible {
-            objectives: vec![rastrigin(&active), sum],
-            diagnostics,
+        RastriginObjectives {
+            rastrigin: rastrigin(&active),
+            sum,
         }
+        .feasible(diagnostics)
     }
 }
 
@@ -144,10 +166,11 @@ impl Evaluator for ConstrainedHimmelblau {
                 diagnostics: vec![],
             };
         }
-        Outcome::Feasible {
-            objectives: vec![himmelblau(x, y), r],
-            diagnostics: vec![],
+        HimmelblauObjectives {
+            himmelblau: himmelblau(x, y),
+            radius: r,
         }
+        .feasible(vec![])
     }
 }
 

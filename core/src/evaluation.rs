@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Outcome {
     /// The design satisfies the constraint. `objectives` follow the order of
-    /// [`crate::EvaluationConfig::objective_names`]; `diagnostics` are named extra values worth keeping.
+    /// [`crate::EvaluationConfig::objective_names`] (see [`Objectives`]); `diagnostics` are named extra values worth keeping.
     Feasible {
         objectives: Vec<f64>,
         diagnostics: Vec<(String, f64)>,
@@ -53,4 +53,29 @@ pub trait Evaluator: Send + Sync {
     /// bit for bit, which the reproducibility of a seeded run relies on. Must not panic on
     /// any genome; invalid ones give [`Outcome::Error`].
     fn evaluate(&self, genome: &[f64]) -> Outcome;
+}
+
+/// The objective values of one problem, as a struct whose fields are the objectives: the
+/// names and the values come out of one list, so they cannot drift apart. A feasible
+/// outcome carries the values in this order; the run's tables use the names.
+pub trait Objectives: Default {
+    /// (name, value) of every objective, in outcome order.
+    fn named(&self) -> Vec<(&'static str, f64)>;
+
+    /// The objective names, in outcome order.
+    fn names() -> Vec<String> {
+        Self::default()
+            .named()
+            .into_iter()
+            .map(|(name, _)| name.to_string())
+            .collect()
+    }
+
+    /// The feasible outcome with these objectives and `diagnostics`.
+    fn feasible(&self, diagnostics: Vec<(String, f64)>) -> Outcome {
+        Outcome::Feasible {
+            objectives: self.named().into_iter().map(|(_, value)| value).collect(),
+            diagnostics,
+        }
+    }
 }

@@ -3,6 +3,7 @@
 //! Table 3.1) is large enough. The schema validates genomes and gives their canonical
 //! form (inactive genes removed), which identifies designs for de-duplication.
 
+use crate::field::FieldError;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -41,14 +42,6 @@ pub struct GenomeSchema {
     pub genes: Vec<GeneSpec>,
 }
 
-/// An invalid schema; `field` names the offending entry as a config path.
-#[derive(Debug, Error, PartialEq)]
-#[error("{field}: {message}")]
-pub struct SchemaError {
-    pub field: String,
-    pub message: String,
-}
-
 /// A genome that the schema rejects.
 #[derive(Debug, Error, PartialEq)]
 pub enum GenomeError {
@@ -68,7 +61,7 @@ pub enum GenomeError {
 }
 
 impl GenomeSchema {
-    pub fn new(genes: Vec<GeneSpec>) -> Result<Self, SchemaError> {
+    pub fn new(genes: Vec<GeneSpec>) -> Result<Self, FieldError> {
         let schema = Self { genes };
         schema.validate()?;
         Ok(schema)
@@ -83,16 +76,12 @@ impl GenomeSchema {
     }
 
     /// Checks names, bounds and activation rules; errors name the gene as `genes[i].field`.
-    pub fn validate(&self) -> Result<(), SchemaError> {
-        let err = |i: usize, field: &str, message: String| SchemaError {
-            field: format!("genes[{i}].{field}"),
-            message,
+    pub fn validate(&self) -> Result<(), FieldError> {
+        let err = |i: usize, field: &str, message: String| {
+            FieldError::new(format!("genes[{i}].{field}"), message)
         };
         if self.genes.is_empty() {
-            return Err(SchemaError {
-                field: "genes".into(),
-                message: "at least one gene is required".into(),
-            });
+            return Err(FieldError::new("genes", "at least one gene is required"));
         }
         for (i, gene) in self.genes.iter().enumerate() {
             if gene.name.is_empty()

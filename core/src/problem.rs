@@ -3,12 +3,13 @@
 //! builds its [`Evaluator`] once.
 
 use crate::analytic::{
-    ConstrainedHimmelblau, ConstrainedRastrigin, HIMMELBLAU_OBJECTIVES, HimmelblauConfig,
-    RASTRIGIN_OBJECTIVES, RastriginConfig,
+    ConstrainedHimmelblau, ConstrainedRastrigin, HimmelblauConfig, HimmelblauObjectives,
+    RastriginConfig, RastriginObjectives,
 };
-use crate::evaluation::Evaluator;
-use crate::genome::{GenomeSchema, SchemaError};
-use crate::wheel::problem::{WHEEL_OBJECTIVES, WheelProblemConfig, WheelSectionEvaluator};
+use crate::evaluation::{Evaluator, Objectives};
+use crate::field::FieldError;
+use crate::genome::GenomeSchema;
+use crate::pipeline::wheel_section::{WheelObjectives, WheelProblemConfig, WheelSectionEvaluator};
 use serde::{Deserialize, Serialize};
 
 /// The problem a run optimises, with its parameters. Externally tagged, so a run config
@@ -23,6 +24,9 @@ pub enum Problem {
     WheelSection(Box<WheelProblemConfig>),
 }
 
+/// Where the wheel section problem's table sits in a run config.
+const WHEEL_SECTION: &str = "problem.wheel_section";
+
 /// Everything a worker needs to evaluate genomes of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EvaluationConfig {
@@ -34,21 +38,18 @@ impl EvaluationConfig {
     /// Names of the objective values a feasible outcome carries, in order; a run minimises
     /// one of them and records all.
     pub fn objective_names(&self) -> Vec<String> {
-        let names: &[&str] = match &self.problem {
-            Problem::ConstrainedRastrigin(_) => &RASTRIGIN_OBJECTIVES,
-            Problem::ConstrainedHimmelblau(_) => &HIMMELBLAU_OBJECTIVES,
-            Problem::WheelSection(_) => &WHEEL_OBJECTIVES,
-        };
-        names.iter().map(|n| n.to_string()).collect()
+        match &self.problem {
+            Problem::ConstrainedRastrigin(_) => RastriginObjectives::names(),
+            Problem::ConstrainedHimmelblau(_) => HimmelblauObjectives::names(),
+            Problem::WheelSection(_) => WheelObjectives::names(),
+        }
     }
 
     /// Checks the config; errors name the field (as a path in the run config file).
-    pub fn validate(&self) -> Result<(), SchemaError> {
+    pub fn validate(&self) -> Result<(), FieldError> {
         self.genes.validate()?;
-        let field = |name: &str, message: String| SchemaError {
-            field: format!("problem.{name}"),
-            message,
-        };
+        let field =
+            |name: &str, message: String| FieldError::new(format!("problem.{name}"), message);
         match &self.problem {
             Problem::ConstrainedRastrigin(c) => {
                 if !c.min_sum.is_finite() {
@@ -57,19 +58,19 @@ impl EvaluationConfig {
             }
             Problem::ConstrainedHimmelblau(c) => {
                 if self.genes.len() != 2 {
-                    return Err(SchemaError {
-                        field: "genes".into(),
-                        message: format!(
+                    return Err(FieldError::new(
+                        "genes",
+                        format!(
                             "constrained_himmelblau takes exactly 2 genes, got {}",
                             self.genes.len()
                         ),
-                    });
+                    ));
                 }
                 if self.genes.genes.iter().any(|g| g.active_when.is_some()) {
-                    return Err(SchemaError {
-                        field: "genes".into(),
-                        message: "constrained_himmelblau has no optional genes".into(),
-                    });
+                    return Err(FieldError::new(
+                        "genes",
+                        "constrained_himmelblau has no optional genes",
+                    ));
                 }
                 if !(c.radius.is_finite() && c.radius > 0.0) {
                     return Err(field(
@@ -81,23 +82,22 @@ impl EvaluationConfig {
             Problem::WheelSection(c) => {
                 if self.genes.len() != 4 || self.genes.genes.iter().any(|g| g.active_when.is_some())
                 {
-                    return Err(SchemaError {
-                        field: "genes".into(),
-                        message: format!(
+                    return Err(FieldError::new(
+                        "genes",
+                        format!(
                             "wheel_section takes the 4 genes x1..x4 (thesis Table 3.2), got {}",
                             self.genes.len()
                         ),
-                    });
+                    ));
                 }
-                c.validate()
-                    .map_err(|(field, message)| SchemaError { field, message })?;
+                c.validate().map_err(|e| e.within(WHEEL_SECTION))?;
             }
         }
         Ok(())
     }
 
     /// Builds the evaluator: the place where candidate-independent work is done once.
-    pub fn build_evaluator(&self) -> Result<Box<dyn Evaluator>, SchemaError> {
+    pub fn build_evaluator(&self) -> Result<Box<dyn Evaluator>, FieldError> {
         self.validate()?;
         Ok(match &self.problem {
             Problem::ConstrainedRastrigin(c) => {
@@ -108,7 +108,7 @@ impl EvaluationConfig {
             }
             Problem::WheelSection(c) => Box::new(
                 WheelSectionEvaluator::new(c.as_ref().clone())
-                    .map_err(|(field, message)| SchemaError { field, message })?,
+                    .map_err(|e| e.within(WHEEL_SECTION))?,
             ),
         })
     }

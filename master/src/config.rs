@@ -3,6 +3,7 @@
 //! generations). Every error names the field and the allowed values.
 
 use crate::ga::{GaSettings, default_elite_count};
+use quietwheel_core::FieldError;
 use quietwheel_core::{EvaluationConfig, GeneSpec, GenomeSchema, Problem};
 use quietwheel_protocol::messages::is_valid_id;
 use serde::{Deserialize, Serialize};
@@ -15,8 +16,8 @@ pub const DEFAULT_CONFIG: &str = include_str!("../../configs/default.toml");
 /// A config problem, with the field it concerns.
 #[derive(Debug, Error)]
 pub enum ConfigError {
-    #[error("{field}: {message}")]
-    Field { field: String, message: String },
+    #[error("{0}")]
+    Field(#[from] FieldError),
     #[error("{path}: {message}")]
     Parse { path: String, message: String },
     #[error("{path}: {source}")]
@@ -27,10 +28,7 @@ pub enum ConfigError {
 }
 
 fn field_error(field: &str, message: impl Into<String>) -> ConfigError {
-    ConfigError::Field {
-        field: field.to_string(),
-        message: message.into(),
-    }
+    ConfigError::Field(FieldError::new(field, message))
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -240,10 +238,7 @@ impl RunConfig {
             ));
         }
         let evaluation = self.evaluation();
-        evaluation.validate().map_err(|e| ConfigError::Field {
-            field: e.field,
-            message: e.message,
-        })?;
+        evaluation.validate().map_err(ConfigError::Field)?;
         let names = evaluation.objective_names();
         if !names.contains(&self.run.objective) {
             return Err(field_error(
@@ -342,10 +337,7 @@ pub fn read_initial_population(
     schema: &GenomeSchema,
 ) -> Result<Vec<Vec<f64>>, ConfigError> {
     let origin = format!("ga.initial_population ({})", path.display());
-    let bad = |message: String| ConfigError::Field {
-        field: origin.clone(),
-        message,
-    };
+    let bad = |message: String| ConfigError::Field(FieldError::new(origin.clone(), message));
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_path(path)
@@ -408,7 +400,7 @@ pub(crate) mod tests {
 
     fn field_of(result: Result<RunConfig, ConfigError>) -> String {
         match result {
-            Err(ConfigError::Field { field, .. }) => field,
+            Err(ConfigError::Field(FieldError { field, .. })) => field,
             other => panic!("expected a field error, got {other:?}"),
         }
     }

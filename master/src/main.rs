@@ -2,6 +2,7 @@
 //! evaluating candidates on workers over Zenoh (or on in-process workers by default).
 
 use clap::{Parser, Subcommand};
+use quietwheel_core::FieldError;
 use quietwheel_master::config::{ConfigError, RunConfig};
 use quietwheel_master::optimise::{Optimisation, Summary};
 use quietwheel_master::runner::{RunNetwork, default_local_workers, dispatch_options, new_run_id};
@@ -21,64 +22,18 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Run an optimisation (the embedded default config when no file is given).
-    Optimise {
-        /// Run config (TOML); see `quietwheel-master default-config`.
-        config: Option<PathBuf>,
-        /// Run directory (default: runs/<run id>).
-        #[arg(long)]
-        run_dir: Option<PathBuf>,
-        /// Run id on the network (default: study name, UTC time and a random suffix).
-        #[arg(long)]
-        run_id: Option<String>,
-        /// Seed of the random numbers (overrides run.seed).
-        #[arg(long)]
-        seed: Option<u64>,
-        /// In-process workers (default: one per core); 0 waits for external workers.
-        #[arg(long)]
-        local_workers: Option<usize>,
-        #[command(flatten)]
-        network: NetworkArgs,
-    },
+    Optimise(OptimiseArgs),
     /// Response surfaces (thesis 4.4.3): for pairs of genes, a grid over their bounds with
     /// the other genes at a centre design, evaluated through the workers as one sweep run;
     /// writes each surface as CSV and SVG with its minimum, in <run dir>/surfaces/.
-    ResponseSurface {
-        /// Base study (TOML; default: the embedded default).
-        config: Option<PathBuf>,
-        /// Centre design, comma-separated genes.
-        #[arg(long, conflicts_with = "from")]
-        centre: Option<String>,
-        /// Take the centre from a finished run's best design (its run directory).
-        #[arg(long)]
-        from: Option<PathBuf>,
-        /// Gene pairs, `x1:x3,x2:x4` (default: every pair).
-        #[arg(long)]
-        pairs: Option<String>,
-        /// Grid points per gene (thesis: 26).
-        #[arg(long, default_value_t = 26)]
-        points: usize,
-        #[arg(long)]
-        run_dir: Option<PathBuf>,
-        /// In-process workers (default: one per core); 0 waits for external workers.
-        #[arg(long)]
-        local_workers: Option<usize>,
-        #[command(flatten)]
-        network: NetworkArgs,
-    },
+    ResponseSurface(ResponseSurfaceArgs),
     /// Figures and a summary of a run (convergence, NF/LAW correlation, best vs reference
     /// wheel) in <run dir>/report/; written at the end of every run, and on demand.
-    Report { run_dir: PathBuf },
+    Report(ReportArgs),
     /// Continue a run from its directory; ends exactly where an uninterrupted run would.
-    Resume {
-        run_dir: PathBuf,
-        /// In-process workers (default: one per core); 0 waits for external workers.
-        #[arg(long)]
-        local_workers: Option<usize>,
-        #[command(flatten)]
-        network: NetworkArgs,
-    },
+    Resume(ResumeArgs),
     /// Check a run config and print it with all defaults filled in.
-    Check { config: PathBuf },
+    Check(CheckArgs),
     /// Print the embedded default run config.
     DefaultConfig,
     /// Benchmark the dispatch of trivial jobs through the workers on the network.
@@ -87,71 +42,27 @@ enum Command {
     /// cross-section model with `model = "deformable"`, which also writes its waves, its
     /// section receptances beside the beam's of the same config, and the head's lateral
     /// receptance and twist beside the lateral-torsional beam's).
-    Track {
-        /// Track config (TOML; default: the thesis's Table 4.2 track, see
-        /// `quietwheel-master default-track-config`).
-        config: Option<PathBuf>,
-        /// Output directory.
-        #[arg(long, default_value = "track")]
-        out: PathBuf,
-        #[command(flatten)]
-        grid: GridArgs,
-        /// A rail outline file (the format `rail-profiles` writes) replacing the config's
-        /// parametric profile for the deformable model and the rail radiation.
-        #[arg(long)]
-        rail_outline: Option<PathBuf>,
-    },
+    Track(TrackArgs),
     /// Print the default track config (thesis Table 4.2).
     DefaultTrackConfig,
     /// Modal analysis of one wheel: mode table (CSV, JSON), 3D mode shapes (VTK) and
     /// receptances (CSV, SVG). The wheel is a genome (default: the thesis's reference)
     /// or an outline file with its landmarks.
-    Modal {
-        #[command(flatten)]
-        wheel: WheelInput,
-        #[arg(long, default_value = "modal")]
-        out: PathBuf,
-        #[command(flatten)]
-        grid: GridArgs,
-        /// Angular slices of the 3D mode-shape reconstruction.
-        #[arg(long, default_value_t = 36)]
-        vtk_slices: usize,
-    },
+    Modal(ModalArgs),
     /// EN 13979-1 fatigue check of one wheel: summary (JSON), stress range per node (CSV),
     /// maps of the section (SVG, VTK). Exit status 0 whether or not the wheel passes.
-    Fatigue {
-        #[command(flatten)]
-        wheel: WheelInput,
-        #[arg(long, default_value = "fatigue")]
-        out: PathBuf,
-    },
+    Fatigue(FatigueArgs),
     /// Rolling noise of one wheel on the config's track (Timoshenko or deformable): band
     /// SWL of wheel, rail and sleeper, L_A,W / L_A,R / L_A,Sl / L_A,T, mode shares, contact
     /// force, rail receptances and decay rates (CSV, JSON, SVG).
     #[command(alias = "evaluate")]
-    Noise {
-        #[command(flatten)]
-        wheel: WheelInput,
-        #[arg(long, default_value = "noise")]
-        out: PathBuf,
-        #[command(flatten)]
-        grid: GridArgs,
-    },
+    Noise(NoiseArgs),
     /// Print the default modal config (wheel template, modal options, material).
     DefaultModalConfig,
     /// Write the reference and Table 3.2 bound sections (outline files, table, drawing).
-    WheelSections {
-        /// Wheel template (the `[wheel]` table of a modal config).
-        #[arg(long)]
-        config: Option<PathBuf>,
-        #[arg(long, default_value = "wheel-sections")]
-        out: PathBuf,
-    },
+    WheelSections(WheelSectionsArgs),
     /// Write the UIC54 and modified UIC54 rail profiles (outline files, properties, SVG).
-    RailProfiles {
-        #[arg(long, default_value = "rail-profiles")]
-        out: PathBuf,
-    },
+    RailProfiles(RailProfilesArgs),
 }
 
 fn main() -> ExitCode {
@@ -187,228 +98,23 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             print!("{}", quietwheel_master::config::DEFAULT_CONFIG);
             Ok(ExitCode::SUCCESS)
         }
-        Command::Check { config } => {
-            let config = RunConfig::load(&config)?;
-            print!("{}", config.to_toml());
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Optimise {
-            config,
-            run_dir,
-            run_id,
-            seed,
-            local_workers,
-            network,
-        } => {
-            let mut config = match &config {
-                Some(path) => RunConfig::load(path)?,
-                None => RunConfig::embedded_default(),
-            };
-            if let Some(seed) = seed {
-                config.run.seed = seed;
-            }
-            network.zenoh_config().map_err(|e| ConfigError::Field {
-                field: "network options".into(),
-                message: format!("{e:#}"),
-            })?;
-            let run_id = run_id.unwrap_or_else(|| new_run_id(&config.run.name));
-            if !quietwheel_protocol::messages::is_valid_id(&run_id) {
-                return Err(ConfigError::Field {
-                    field: "--run-id".into(),
-                    message: format!("{run_id:?} must be 1 to 64 letters, digits, '-', '_' or '.'"),
-                }
-                .into());
-            }
-            let dir = run_dir.unwrap_or_else(|| Path::new("runs").join(&run_id));
-            let optimisation = Optimisation::create(config, &dir, &run_id)?;
-            eprintln!("run {run_id} in {}", dir.display());
-            drive(optimisation, &dir, &network, local_workers)
-        }
-        Command::ResponseSurface {
-            config,
-            centre,
-            from,
-            pairs,
-            points,
-            run_dir,
-            local_workers,
-            network,
-        } => {
-            let base = match &config {
-                Some(path) => RunConfig::load(path)?,
-                None => RunConfig::embedded_default(),
-            };
-            let names: Vec<String> = base.genes.iter().map(|g| g.name.clone()).collect();
-            let centre: Vec<f64> = match (&centre, &from) {
-                (Some(text), _) => text
-                    .split(',')
-                    .map(|v| v.trim().parse::<f64>())
-                    .collect::<Result<_, _>>()
-                    .map_err(|e| ConfigError::Field {
-                        field: "--centre".into(),
-                        message: format!("{text:?}: {e}"),
-                    })?,
-                (None, Some(dir)) => {
-                    let path = dir.join("best.json");
-                    let text =
-                        std::fs::read_to_string(&path).map_err(|source| ConfigError::Io {
-                            path: path.display().to_string(),
-                            source,
-                        })?;
-                    let json: serde_json::Value = serde_json::from_str(&text)?;
-                    json["best"]["genome"]
-                        .as_array()
-                        .and_then(|a| a.iter().map(serde_json::Value::as_f64).collect())
-                        .ok_or_else(|| ConfigError::Field {
-                            field: "--from".into(),
-                            message: format!("{} holds no best design", path.display()),
-                        })?
-                }
-                (None, None) => {
-                    return Err(ConfigError::Field {
-                        field: "--centre".into(),
-                        message: "give the centre design (--centre) or a finished run (--from)"
-                            .into(),
-                    }
-                    .into());
-                }
-            };
-            let pairs = match &pairs {
-                Some(text) => quietwheel_master::surface::parse_pairs(text, &names)?,
-                None => quietwheel_master::surface::all_pairs(names.len()),
-            };
-            let run_id = new_run_id(&format!("{}-surfaces", base.run.name));
-            let dir = run_dir.unwrap_or_else(|| Path::new("runs").join(&run_id));
-            // Beside the run directory: the run directory must be new for the run store.
-            let population_file = std::path::absolute(dir.with_file_name(format!(
-                "{}.sweep_population.csv",
-                dir.file_name().and_then(|n| n.to_str()).unwrap_or("sweep")
-            )))?;
-            let (sweep, population) = quietwheel_master::surface::sweep_config(
-                &base,
-                &centre,
-                &pairs,
-                points,
-                &population_file,
-            )?;
-            sweep.validate()?;
-            quietwheel_master::surface::write_population(&population_file, &sweep, &population)?;
-            let optimisation = Optimisation::create(sweep.clone(), &dir, &run_id)?;
-            eprintln!(
-                "response surfaces: {} designs ({} pairs x {points} x {points}) in {}",
-                population.len(),
-                pairs.len(),
-                dir.display()
-            );
-            let code = drive(optimisation, &dir, &network, local_workers)?;
-            if code != ExitCode::SUCCESS {
-                return Ok(code);
-            }
-            let minima = quietwheel_master::surface::write_surfaces(
-                &dir,
-                &sweep,
-                &centre,
-                &pairs,
-                points,
-                &dir.join("surfaces"),
-            )?;
-            for m in &minima {
-                println!(
-                    "{} x {}: minimum {} = {:.4} at {:?} ({} infeasible)",
-                    names[m.pair.a],
-                    names[m.pair.b],
-                    sweep.run.objective,
-                    m.objective,
-                    m.genome,
-                    m.infeasible
-                );
-            }
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Report { run_dir } => {
-            quietwheel_master::study_report::write_run_report(&run_dir)?;
-            println!("report in {}", run_dir.join("report").display());
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Resume {
-            run_dir,
-            local_workers,
-            network,
-        } => {
-            let optimisation = Optimisation::resume(&run_dir)?;
-            drive(optimisation, &run_dir, &network, local_workers)
-        }
-        Command::RailProfiles { out } => {
-            track_report::write_rail_profiles(&out)?;
-            println!("rail profiles in {}", out.display());
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Modal {
-            wheel,
-            out,
-            grid,
-            vtk_slices,
-        } => {
-            if !(3..=720).contains(&vtk_slices) {
-                return Err(ConfigError::Field {
-                    field: "--vtk-slices".into(),
-                    message: format!("must be in [3, 720], got {vtk_slices}"),
-                }
-                .into());
-            }
-            let (config, section) = wheel.load()?;
-            let grid = grid.frequencies()?;
-            let solution =
-                wheel_report::write_modal_report(&section, &config, &grid, vtk_slices, &out)?;
-            println!(
-                "{} modes up to {:.1} Hz in {} ({:.0} ms)",
-                solution.modes.iter().map(|m| m.multiplicity).sum::<usize>(),
-                solution.modes.last().map_or(0.0, |m| m.frequency_hz),
-                out.display(),
-                solution.timings.total().as_secs_f64() * 1e3
-            );
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Fatigue { wheel, out } => {
-            let (config, section) = wheel.load()?;
-            let result = wheel_report::write_fatigue_report(&section, &config, &out)?;
-            println!(
-                "largest stress range {:.1} MPa (permissible {:.0} MPa): margin {:.3}, {}; report in {}",
-                result.max_range / 1e6,
-                result.permissible_range / 1e6,
-                result.margin,
-                if result.feasible { "passes" } else { "FAILS" },
-                out.display()
-            );
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Noise { wheel, out, grid } => {
-            let (config, section) = wheel.load()?;
-            let grid = grid.frequencies()?;
-            let noise = wheel_report::write_noise_report(&section, &config, &grid, &out)?;
-            println!(
-                "L_A,W = {:.2}, L_A,R = {:.2}, L_A,Sl = {:.2}, L_A,T = {:.2} dB(A); report in {}",
-                noise.law,
-                noise.lar,
-                noise.lasl,
-                noise.lat,
-                out.display()
-            );
-            Ok(ExitCode::SUCCESS)
-        }
+        Command::Check(args) => args.run(),
+        Command::Optimise(args) => args.run(),
+        Command::ResponseSurface(args) => args.run(),
+        Command::Report(args) => args.run(),
+        Command::Resume(args) => args.run(),
+        Command::RailProfiles(args) => args.run(),
+        Command::Modal(args) => args.run(),
+        Command::Fatigue(args) => args.run(),
+        Command::Noise(args) => args.run(),
         Command::DefaultModalConfig => {
             print!(
                 "{}",
-                toml::to_string_pretty(&wheel_report::ModalConfig::default())?
+                toml::to_string_pretty(&wheel_report::default_wheel_config())?
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::WheelSections { config, out } => {
-            let config = wheel_report::modal_config_or_default(config.as_deref())?;
-            wheel_report::write_wheel_sections(&config.wheel, &out)?;
-            println!("wheel sections in {}", out.display());
-            Ok(ExitCode::SUCCESS)
-        }
+        Command::WheelSections(args) => args.run(),
         Command::DefaultTrackConfig => {
             print!(
                 "{}",
@@ -416,34 +122,7 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Track {
-            config,
-            out,
-            grid,
-            rail_outline,
-        } => {
-            let mut config = match &config {
-                Some(path) => track_report::load_track_config(path)?,
-                None => quietwheel_core::track::TrackConfig::default(),
-            };
-            if let Some(path) = rail_outline {
-                config.rail_outline =
-                    Some(
-                        std::fs::read_to_string(&path).map_err(|source| ConfigError::Io {
-                            path: path.display().to_string(),
-                            source,
-                        })?,
-                    );
-                config.validate().map_err(|e| ConfigError::Field {
-                    field: e.field,
-                    message: e.message,
-                })?;
-            }
-            let grid = grid.frequencies()?;
-            track_report::write_track_report(&config, &grid, &out)?;
-            println!("track receptances and decay rates in {}", out.display());
-            Ok(ExitCode::SUCCESS)
-        }
+        Command::Track(args) => args.run(),
         Command::BenchDispatch(args) => {
             let rt = runtime()?;
             rt.block_on(bench::run(args))?;
@@ -476,10 +155,10 @@ impl WheelInput {
     fn load(
         &self,
     ) -> anyhow::Result<(
-        wheel_report::ModalConfig,
+        quietwheel_core::pipeline::analysis::WheelAnalysis,
         quietwheel_core::wheel::WheelSection,
     )> {
-        let config = wheel_report::modal_config_or_default(self.config.as_deref())?;
+        let analysis = wheel_report::wheel_config_or_default(self.config.as_deref())?;
         let section = match (&self.outline, &self.landmarks) {
             (Some(outline), Some(landmarks)) => wheel_report::load_section(outline, landmarks)?,
             _ => {
@@ -487,13 +166,12 @@ impl WheelInput {
                     Some(text) => wheel_report::parse_genome(text)?,
                     None => quietwheel_core::wheel::WheelGenes::REFERENCE,
                 };
-                config.wheel.build(&genes).map_err(|e| ConfigError::Field {
-                    field: "--genome".into(),
-                    message: e.to_string(),
-                })?
+                analysis
+                    .section(&genes)
+                    .map_err(|e| ConfigError::Field(FieldError::new("--genome", e.to_string())))?
             }
         };
-        Ok((config, section))
+        Ok((analysis, section))
     }
 }
 
@@ -580,4 +258,413 @@ fn report(summary: &Summary, dir: &Path) {
         None => println!("no feasible design was found"),
     }
     println!("results in {}", dir.display());
+}
+
+#[derive(clap::Args, Debug)]
+struct OptimiseArgs {
+    /// Run config (TOML); see `quietwheel-master default-config`.
+    config: Option<PathBuf>,
+    /// Run directory (default: runs/<run id>).
+    #[arg(long)]
+    run_dir: Option<PathBuf>,
+    /// Run id on the network (default: study name, UTC time and a random suffix).
+    #[arg(long)]
+    run_id: Option<String>,
+    /// Seed of the random numbers (overrides run.seed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// In-process workers (default: one per core); 0 waits for external workers.
+    #[arg(long)]
+    local_workers: Option<usize>,
+    #[command(flatten)]
+    network: NetworkArgs,
+}
+
+impl OptimiseArgs {
+    fn run(self) -> anyhow::Result<ExitCode> {
+        let Self {
+            config,
+            run_dir,
+            run_id,
+            seed,
+            local_workers,
+            network,
+        } = self;
+        let mut config = match &config {
+            Some(path) => RunConfig::load(path)?,
+            None => RunConfig::embedded_default(),
+        };
+        if let Some(seed) = seed {
+            config.run.seed = seed;
+        }
+        network.zenoh_config().map_err(|e| {
+            ConfigError::Field(FieldError::new("network options", format!("{e:#}")))
+        })?;
+        let run_id = run_id.unwrap_or_else(|| new_run_id(&config.run.name));
+        if !quietwheel_protocol::messages::is_valid_id(&run_id) {
+            return Err(ConfigError::Field(FieldError::new(
+                "--run-id",
+                format!("{run_id:?} must be 1 to 64 letters, digits, '-', '_' or '.'"),
+            ))
+            .into());
+        }
+        let dir = run_dir.unwrap_or_else(|| Path::new("runs").join(&run_id));
+        let optimisation = Optimisation::create(config, &dir, &run_id)?;
+        eprintln!("run {run_id} in {}", dir.display());
+        drive(optimisation, &dir, &network, local_workers)
+    }
+}
+
+#[derive(clap::Args, Debug)]
+struct ResponseSurfaceArgs {
+    /// Base study (TOML; default: the embedded default).
+    config: Option<PathBuf>,
+    /// Centre design, comma-separated genes.
+    #[arg(long, conflicts_with = "from")]
+    centre: Option<String>,
+    /// Take the centre from a finished run's best design (its run directory).
+    #[arg(long)]
+    from: Option<PathBuf>,
+    /// Gene pairs, `x1:x3,x2:x4` (default: every pair).
+    #[arg(long)]
+    pairs: Option<String>,
+    /// Grid points per gene (thesis: 26).
+    #[arg(long, default_value_t = 26)]
+    points: usize,
+    #[arg(long)]
+    run_dir: Option<PathBuf>,
+    /// In-process workers (default: one per core); 0 waits for external workers.
+    #[arg(long)]
+    local_workers: Option<usize>,
+    #[command(flatten)]
+    network: NetworkArgs,
+}
+
+impl ResponseSurfaceArgs {
+    fn run(self) -> anyhow::Result<ExitCode> {
+        let Self {
+            config,
+            centre,
+            from,
+            pairs,
+            points,
+            run_dir,
+            local_workers,
+            network,
+        } = self;
+        let base = match &config {
+            Some(path) => RunConfig::load(path)?,
+            None => RunConfig::embedded_default(),
+        };
+        let names: Vec<String> = base.genes.iter().map(|g| g.name.clone()).collect();
+        let centre: Vec<f64> = match (&centre, &from) {
+            (Some(text), _) => text
+                .split(',')
+                .map(|v| v.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|e| {
+                    ConfigError::Field(FieldError::new("--centre", format!("{text:?}: {e}")))
+                })?,
+            (None, Some(dir)) => {
+                let path = dir.join("best.json");
+                let text = std::fs::read_to_string(&path).map_err(|source| ConfigError::Io {
+                    path: path.display().to_string(),
+                    source,
+                })?;
+                let json: serde_json::Value = serde_json::from_str(&text)?;
+                json["best"]["genome"]
+                    .as_array()
+                    .and_then(|a| a.iter().map(serde_json::Value::as_f64).collect())
+                    .ok_or_else(|| {
+                        ConfigError::Field(FieldError::new(
+                            "--from",
+                            format!("{} holds no best design", path.display()),
+                        ))
+                    })?
+            }
+            (None, None) => {
+                return Err(ConfigError::Field(FieldError::new(
+                    "--centre",
+                    "give the centre design (--centre) or a finished run (--from)",
+                ))
+                .into());
+            }
+        };
+        let pairs = match &pairs {
+            Some(text) => quietwheel_master::surface::parse_pairs(text, &names)?,
+            None => quietwheel_master::surface::all_pairs(names.len()),
+        };
+        let run_id = new_run_id(&format!("{}-surfaces", base.run.name));
+        let dir = run_dir.unwrap_or_else(|| Path::new("runs").join(&run_id));
+        // Beside the run directory: the run directory must be new for the run store.
+        let population_file = std::path::absolute(dir.with_file_name(format!(
+            "{}.sweep_population.csv",
+            dir.file_name().and_then(|n| n.to_str()).unwrap_or("sweep")
+        )))?;
+        let (sweep, population) = quietwheel_master::surface::sweep_config(
+            &base,
+            &centre,
+            &pairs,
+            points,
+            &population_file,
+        )?;
+        sweep.validate()?;
+        quietwheel_master::surface::write_population(&population_file, &sweep, &population)?;
+        let optimisation = Optimisation::create(sweep.clone(), &dir, &run_id)?;
+        eprintln!(
+            "response surfaces: {} designs ({} pairs x {points} x {points}) in {}",
+            population.len(),
+            pairs.len(),
+            dir.display()
+        );
+        let code = drive(optimisation, &dir, &network, local_workers)?;
+        if code != ExitCode::SUCCESS {
+            return Ok(code);
+        }
+        let minima = quietwheel_master::surface::write_surfaces(
+            &dir,
+            &sweep,
+            &centre,
+            &pairs,
+            points,
+            &dir.join("surfaces"),
+        )?;
+        for m in &minima {
+            println!(
+                "{} x {}: minimum {} = {:.4} at {:?} ({} infeasible)",
+                names[m.pair.a],
+                names[m.pair.b],
+                sweep.run.objective,
+                m.objective,
+                m.genome,
+                m.infeasible
+            );
+        }
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+#[derive(clap::Args, Debug)]
+struct ReportArgs {
+    run_dir: PathBuf,
+}
+
+impl ReportArgs {
+    fn run(self) -> anyhow::Result<ExitCode> {
+        let Self { run_dir } = self;
+        quietwheel_master::study_report::write_run_report(&run_dir)?;
+        println!("report in {}", run_dir.join("report").display());
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+#[derive(clap::Args, Debug)]
+struct ResumeArgs {
+    run_dir: PathBuf,
+    /// In-process workers (default: one per core); 0 waits for external workers.
+    #[arg(long)]
+    local_workers: Option<usize>,
+    #[command(flatten)]
+    network: NetworkArgs,
+}
+
+impl ResumeArgs {
+    fn run(self) -> anyhow::Result<ExitCode> {
+        let Self {
+            run_dir,
+            local_workers,
+            network,
+        } = self;
+        let optimisation = Optimisation::resume(&run_dir)?;
+        drive(optimisation, &run_dir, &network, local_workers)
+    }
+}
+
+#[derive(clap::Args, Debug)]
+struct CheckArgs {
+    config: PathBuf,
+}
+
+impl CheckArgs {
+    fn run(self) -> anyhow::Result<ExitCode> {
+        let Self { config } = self;
+        let config = RunConfig::load(&config)?;
+        print!("{}", config.to_toml());
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+#[derive(clap::Args, Debug)]
+struct TrackArgs {
+    /// Track config (TOML; default: the thesis's Table 4.2 track, see
+    /// `quietwheel-master default-track-config`).
+    config: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, default_value = "track")]
+    out: PathBuf,
+    #[command(flatten)]
+    grid: GridArgs,
+    /// A rail outline file (the format `rail-profiles` writes) replacing the config's
+    /// parametric profile for the deformable model and the rail radiation.
+    #[arg(long)]
+    rail_outline: Option<PathBuf>,
+}
+
+impl TrackArgs {
+    fn run(self) -> anyhow::Result<ExitCode> {
+        let Self {
+            config,
+            out,
+            grid,
+            rail_outline,
+        } = self;
+        let mut config = match &config {
+            Some(path) => track_report::load_track_config(path)?,
+            None => quietwheel_core::track::TrackConfig::default(),
+        };
+        if let Some(path) = rail_outline {
+            config.rail_outline =
+                Some(
+                    std::fs::read_to_string(&path).map_err(|source| ConfigError::Io {
+                        path: path.display().to_string(),
+                        source,
+                    })?,
+                );
+            config.validate().map_err(ConfigError::Field)?;
+        }
+        let grid = grid.frequencies()?;
+        track_report::write_track_report(&config, &grid, &out)?;
+        println!("track receptances and decay rates in {}", out.display());
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+#[derive(clap::Args, Debug)]
+struct ModalArgs {
+    #[command(flatten)]
+    wheel: WheelInput,
+    #[arg(long, default_value = "modal")]
+    out: PathBuf,
+    #[command(flatten)]
+    grid: GridArgs,
+    /// Angular slices of the 3D mode-shape reconstruction.
+    #[arg(long, default_value_t = 36)]
+    vtk_slices: usize,
+}
+
+impl ModalArgs {
+    fn run(self) -> anyhow::Result<ExitCode> {
+        let Self {
+            wheel,
+            out,
+            grid,
+            vtk_slices,
+        } = self;
+        if !(3..=720).contains(&vtk_slices) {
+            return Err(ConfigError::Field(FieldError::new(
+                "--vtk-slices",
+                format!("must be in [3, 720], got {vtk_slices}"),
+            ))
+            .into());
+        }
+        let (config, section) = wheel.load()?;
+        let grid = grid.frequencies()?;
+        let solution =
+            wheel_report::write_modal_report(&section, &config, &grid, vtk_slices, &out)?;
+        println!(
+            "{} modes up to {:.1} Hz in {} ({:.0} ms)",
+            solution.modes.iter().map(|m| m.multiplicity).sum::<usize>(),
+            solution.modes.last().map_or(0.0, |m| m.frequency_hz),
+            out.display(),
+            solution.timings.total().as_secs_f64() * 1e3
+        );
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+#[derive(clap::Args, Debug)]
+struct FatigueArgs {
+    #[command(flatten)]
+    wheel: WheelInput,
+    #[arg(long, default_value = "fatigue")]
+    out: PathBuf,
+}
+
+impl FatigueArgs {
+    fn run(self) -> anyhow::Result<ExitCode> {
+        let Self { wheel, out } = self;
+        let (config, section) = wheel.load()?;
+        let result = wheel_report::write_fatigue_report(&section, &config, &out)?;
+        println!(
+            "largest stress range {:.1} MPa (permissible {:.0} MPa): margin {:.3}, {}; report in {}",
+            result.max_range / 1e6,
+            result.permissible_range / 1e6,
+            result.margin,
+            if result.feasible { "passes" } else { "FAILS" },
+            out.display()
+        );
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+#[derive(clap::Args, Debug)]
+struct NoiseArgs {
+    #[command(flatten)]
+    wheel: WheelInput,
+    #[arg(long, default_value = "noise")]
+    out: PathBuf,
+    #[command(flatten)]
+    grid: GridArgs,
+}
+
+impl NoiseArgs {
+    fn run(self) -> anyhow::Result<ExitCode> {
+        let Self { wheel, out, grid } = self;
+        let (config, section) = wheel.load()?;
+        let grid = grid.frequencies()?;
+        let noise = wheel_report::write_noise_report(&section, &config, &grid, &out)?;
+        println!(
+            "L_A,W = {:.2}, L_A,R = {:.2}, L_A,Sl = {:.2}, L_A,T = {:.2} dB(A); report in {}",
+            noise.law,
+            noise.lar,
+            noise.lasl,
+            noise.lat,
+            out.display()
+        );
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+#[derive(clap::Args, Debug)]
+struct WheelSectionsArgs {
+    /// Wheel template (the `[wheel]` table of a modal config).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    #[arg(long, default_value = "wheel-sections")]
+    out: PathBuf,
+}
+
+impl WheelSectionsArgs {
+    fn run(self) -> anyhow::Result<ExitCode> {
+        let Self { config, out } = self;
+        let analysis = wheel_report::wheel_config_or_default(config.as_deref())?;
+        wheel_report::write_wheel_sections(&analysis.config().wheel, &out)?;
+        println!("wheel sections in {}", out.display());
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+#[derive(clap::Args, Debug)]
+struct RailProfilesArgs {
+    #[arg(long, default_value = "rail-profiles")]
+    out: PathBuf,
+}
+
+impl RailProfilesArgs {
+    fn run(self) -> anyhow::Result<ExitCode> {
+        let Self { out } = self;
+        track_report::write_rail_profiles(&out)?;
+        println!("rail profiles in {}", out.display());
+        Ok(ExitCode::SUCCESS)
+    }
 }

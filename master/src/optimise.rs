@@ -17,6 +17,7 @@ use crate::store::{
     unix_now,
 };
 use anyhow::{Result, bail};
+use quietwheel_core::FieldError;
 use quietwheel_core::{GenomeSchema, Outcome};
 use quietwheel_protocol::{ConfigHash, Job};
 use std::collections::{HashMap, HashSet};
@@ -62,14 +63,14 @@ impl Optimisation {
             None => Vec::new(),
         };
         if given.len() > config.ga.population {
-            return Err(ConfigError::Field {
-                field: "ga.initial_population".into(),
-                message: format!(
+            return Err(ConfigError::Field(FieldError::new(
+                "ga.initial_population",
+                format!(
                     "{} genomes for a population of {}",
                     given.len(),
                     config.ga.population
                 ),
-            }
+            ))
             .into());
         }
         let meta = RunMeta {

@@ -11,8 +11,8 @@ use crate::store::write_atomic;
 use crate::wheel_report::swl_series;
 use anyhow::{Context, Result};
 use quietwheel_core::Problem;
+use quietwheel_core::pipeline::wheel_section::WheelSectionEvaluator;
 use quietwheel_core::wheel::WheelGenes;
-use quietwheel_core::wheel::problem::WheelSectionEvaluator;
 use std::fmt::Write;
 use std::path::Path;
 
@@ -139,7 +139,7 @@ pub fn write_run_report(run_dir: &Path) -> Result<()> {
             .and_then(|a| a.iter().map(serde_json::Value::as_f64).collect());
         if let Some(genome) = genome {
             let evaluator = WheelSectionEvaluator::new(problem.as_ref().clone())
-                .map_err(|(field, message)| anyhow::anyhow!("{field}: {message}"))?;
+                .map_err(|e| e.within("problem.wheel_section"))?;
             let reference = WheelGenes::REFERENCE.to_genome();
             let (ref_section, ref_modes, ref_noise) = evaluator
                 .wheel_noise_of(&reference)

@@ -9,6 +9,7 @@
 use crate::config::{ConfigError, RunConfig};
 use crate::store::write_atomic;
 use anyhow::{Context, Result, bail};
+use quietwheel_core::FieldError;
 use std::collections::HashMap;
 use std::fmt::Write;
 use std::path::Path;
@@ -33,10 +34,7 @@ pub fn all_pairs(genes: usize) -> Vec<Pair> {
 
 /// Parses `x1:x3,x2:x4` against the gene names.
 pub fn parse_pairs(text: &str, names: &[String]) -> Result<Vec<Pair>, ConfigError> {
-    let bad = |message: String| ConfigError::Field {
-        field: "--pairs".into(),
-        message,
-    };
+    let bad = |message: String| ConfigError::Field(FieldError::new("--pairs", message));
     let index = |name: &str| {
         names.iter().position(|n| n == name).ok_or_else(|| {
             bad(format!(
@@ -75,10 +73,7 @@ pub fn sweep_config(
     points: usize,
     population_file: &Path,
 ) -> Result<(RunConfig, Vec<Vec<f64>>), ConfigError> {
-    let bad = |field: &str, message: String| ConfigError::Field {
-        field: field.into(),
-        message,
-    };
+    let bad = |field: &str, message: String| ConfigError::Field(FieldError::new(field, message));
     if !(2..=200).contains(&points) {
         return Err(bad(
             "--points",

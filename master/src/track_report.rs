@@ -6,8 +6,7 @@ use crate::config::ConfigError;
 use crate::plot::{LineChart, Series};
 use crate::store::write_atomic;
 use anyhow::{Context, Result};
-use quietwheel_core::acoustics::track_noise::{Air, TrackRadiation, track_radiation};
-use quietwheel_core::acoustics::wheel_noise::RollingConfig;
+use quietwheel_core::FieldError;
 use quietwheel_core::track::table::TrackError;
 use quietwheel_core::track::{TrackConfig, TrackModel, TrackTable, track_table};
 use std::fmt::Write;
@@ -27,19 +26,13 @@ pub fn load_track_config(path: &Path) -> Result<TrackConfig, ConfigError> {
         path: path.display().to_string(),
         message: e.to_string(),
     })?;
-    config.validate().map_err(|e| ConfigError::Field {
-        field: e.field,
-        message: e.message,
-    })?;
+    config.validate().map_err(ConfigError::Field)?;
     Ok(config)
 }
 
 /// A frequency grid from `min` to `max` in steps of `step` [Hz]; errors name the flag.
 pub fn frequency_grid(min: f64, max: f64, step: f64) -> Result<Vec<f64>, ConfigError> {
-    let bad = |field: &str, message: String| ConfigError::Field {
-        field: field.into(),
-        message,
-    };
+    let bad = |field: &str, message: String| ConfigError::Field(FieldError::new(field, message));
     if !(min.is_finite() && min > 0.0) {
         return Err(bad("--min-hz", format!("must be > 0, got {min}")));
     }
@@ -101,36 +94,13 @@ pub fn write_rail_profiles(dir: &Path) -> Result<()> {
 
 /// The track table of `config` on `grid`; errors name the config field (or `--max-hz`
 /// past the Timoshenko beam's validity limit).
-pub fn compute_track_table(config: &TrackConfig, grid: &[f64]) -> Result<Arc<TrackTable>> {
+fn compute_track_table(config: &TrackConfig, grid: &[f64]) -> Result<Arc<TrackTable>> {
     track_table(config, grid).map_err(|e| {
         let field = match e {
             TrackError::Validity(_) => "--max-hz".to_string(),
             _ => e.field(),
         };
-        ConfigError::Field {
-            field,
-            message: e.to_string(),
-        }
-        .into()
-    })
-}
-
-/// Rail and sleeper radiation of `config` on `grid` for the air of `rolling`.
-pub fn compute_track_radiation(
-    config: &TrackConfig,
-    rolling: &RollingConfig,
-    grid: &[f64],
-) -> Result<Arc<TrackRadiation>> {
-    let air = Air {
-        density: rolling.air_density,
-        sound_speed: rolling.sound_speed,
-    };
-    track_radiation(config, air, grid).map_err(|e| {
-        ConfigError::Field {
-            field: e.field(),
-            message: e.to_string(),
-        }
-        .into()
+        ConfigError::Field(FieldError::new(field, e.to_string())).into()
     })
 }
 
@@ -384,7 +354,7 @@ mod tests {
             (10.0, 20.0, 0.0, "--step-hz"),
         ] {
             match frequency_grid(min, max, step) {
-                Err(ConfigError::Field { field: f, .. }) => assert_eq!(f, field),
+                Err(ConfigError::Field(e)) => assert_eq!(e.field, field),
                 other => panic!("{other:?}"),
             }
         }

@@ -10,81 +10,45 @@ use crate::plot::{LineChart, Series};
 use crate::store::write_atomic;
 use anyhow::{Context, Result};
 use num_complex::Complex64;
+use quietwheel_core::FieldError;
 use quietwheel_core::acoustics::bands::band_centre;
-use quietwheel_core::acoustics::roughness::RoughnessSpectrum;
-use quietwheel_core::acoustics::wheel_noise::{
-    RollingConfig, RollingSetup, WheelNoise, wheel_noise,
-};
-use quietwheel_core::axisymmetric::Material;
+use quietwheel_core::acoustics::wheel_noise::WheelNoise;
+use quietwheel_core::fe::material::Material;
 use quietwheel_core::geometry::Outline;
-use quietwheel_core::track::TrackConfig;
-use quietwheel_core::wheel::fatigue::{FatigueConfig, FatigueResult, fatigue_check};
-use quietwheel_core::wheel::modal::{ModalOptions, ModalSolution, WheelModel};
+use quietwheel_core::pipeline::analysis::WheelAnalysis;
+use quietwheel_core::pipeline::wheel_section::WheelProblemConfig;
+use quietwheel_core::wheel::fatigue::FatigueResult;
+use quietwheel_core::wheel::modal::{ModalSolution, WheelModel};
 use quietwheel_core::wheel::receptance::{WheelReceptance, wheel_receptance};
 use quietwheel_core::wheel::{SectionLandmarks, WheelGenes, WheelSection, WheelTemplate};
-use serde::{Deserialize, Serialize};
 use std::fmt::Write;
 use std::path::Path;
 
-/// Options of the `modal` command (TOML); every table is optional.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ModalConfig {
-    /// Fixed dimensions of the parametric section.
-    pub wheel: WheelTemplate,
-    pub modal: ModalOptions,
-    pub material: MaterialConfig,
-    /// The EN 13979-1 check of the `fatigue` command.
-    pub fatigue: FatigueConfig,
-    /// Track and operating conditions of the `noise` command.
-    pub track: TrackConfig,
-    pub rolling: RollingConfig,
-    /// Roughness spectra [[wavelength m, dB re 1 um], ...]; defaults: CNOSSOS-EU cast-iron
-    /// wheel and the ISO 3095 rail limit.
-    pub wheel_roughness: Option<RoughnessSpectrum>,
-    pub rail_roughness: Option<RoughnessSpectrum>,
+/// Reads and checks the options of a `modal`, `fatigue` or `noise` command: the
+/// `[problem.wheel_section]` table of a run config as a file of its own (every table
+/// optional); errors name the field.
+pub fn load_wheel_config(path: &Path) -> Result<WheelAnalysis, ConfigError> {
+    let config: WheelProblemConfig =
+        toml::from_str(&read(path)?).map_err(|e| ConfigError::Parse {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+    Ok(WheelAnalysis::new(config)?)
 }
 
-/// Material (thesis 4.2: steel).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct MaterialConfig {
-    pub youngs_modulus: f64,
-    pub poisson_ratio: f64,
-    pub density: f64,
-}
-
-impl Default for MaterialConfig {
-    fn default() -> Self {
-        let steel = Material::steel();
-        Self {
-            youngs_modulus: steel.youngs_modulus,
-            poisson_ratio: steel.poisson_ratio,
-            density: steel.density,
-        }
+/// The wheel analysis of the config at `path`, or of the defaults without one.
+pub fn wheel_config_or_default(path: Option<&Path>) -> Result<WheelAnalysis, ConfigError> {
+    match path {
+        Some(path) => load_wheel_config(path),
+        None => Ok(WheelAnalysis::new(WheelProblemConfig::default())?),
     }
 }
 
-impl MaterialConfig {
-    pub fn to_material(&self) -> Result<Material, ConfigError> {
-        let bad = |field: &str, message: &str| ConfigError::Field {
-            field: format!("material.{field}"),
-            message: message.into(),
-        };
-        if !(self.youngs_modulus.is_finite() && self.youngs_modulus > 0.0) {
-            return Err(bad("youngs_modulus", "must be a finite modulus > 0 Pa"));
-        }
-        if !(self.poisson_ratio.is_finite() && (-0.99..0.499).contains(&self.poisson_ratio)) {
-            return Err(bad("poisson_ratio", "must lie in [-0.99, 0.499)"));
-        }
-        if !(self.density.is_finite() && self.density > 0.0) {
-            return Err(bad("density", "must be a finite density > 0 kg/m^3"));
-        }
-        Ok(Material {
-            youngs_modulus: self.youngs_modulus,
-            poisson_ratio: self.poisson_ratio,
-            density: self.density,
-        })
+/// The default options of the single-wheel commands, with the material written out.
+pub fn default_wheel_config() -> WheelProblemConfig {
+    WheelProblemConfig {
+        material: Some(Material::steel()),
+        ..WheelProblemConfig::default()
     }
 }
 
@@ -95,70 +59,9 @@ fn read(path: &Path) -> Result<String, ConfigError> {
     })
 }
 
-/// Reads and checks a modal config; errors name the field.
-pub fn load_modal_config(path: &Path) -> Result<ModalConfig, ConfigError> {
-    let config: ModalConfig = toml::from_str(&read(path)?).map_err(|e| ConfigError::Parse {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
-    config
-        .wheel
-        .validate()
-        .map_err(|message| ConfigError::Field {
-            field: "wheel".into(),
-            message,
-        })?;
-    config
-        .modal
-        .validate()
-        .map_err(|message| ConfigError::Field {
-            field: "modal".into(),
-            message,
-        })?;
-    config.material.to_material()?;
-    config
-        .fatigue
-        .validate()
-        .map_err(|message| ConfigError::Field {
-            field: "fatigue".into(),
-            message,
-        })?;
-    config.track.validate().map_err(|e| ConfigError::Field {
-        field: e.field,
-        message: e.message,
-    })?;
-    config
-        .rolling
-        .validate()
-        .map_err(|message| ConfigError::Field {
-            field: "rolling".into(),
-            message,
-        })?;
-    for (field, spectrum) in [
-        ("wheel_roughness", &config.wheel_roughness),
-        ("rail_roughness", &config.rail_roughness),
-    ] {
-        if let Some(spectrum) = spectrum {
-            spectrum.validate().map_err(|message| ConfigError::Field {
-                field: field.into(),
-                message,
-            })?;
-        }
-    }
-    Ok(config)
-}
-
-/// The config at `path`, or the defaults without one.
-pub fn modal_config_or_default(path: Option<&Path>) -> Result<ModalConfig, ConfigError> {
-    path.map_or_else(|| Ok(ModalConfig::default()), load_modal_config)
-}
-
 /// Parses `x1,x2,x3,x4`.
 pub fn parse_genome(text: &str) -> Result<WheelGenes, ConfigError> {
-    let bad = |message: String| ConfigError::Field {
-        field: "--genome".into(),
-        message,
-    };
+    let bad = |message: String| ConfigError::Field(FieldError::new("--genome", message));
     let values: Vec<f64> = text
         .split(',')
         .map(|v| v.trim().parse::<f64>())
@@ -178,30 +81,31 @@ pub fn load_section(outline: &Path, landmarks: &Path) -> Result<WheelSection, Co
             path: landmarks.display().to_string(),
             message: e.to_string(),
         })?;
-    WheelSection::from_outline(parsed, &marks).map_err(|e| ConfigError::Field {
-        field: landmarks.display().to_string(),
-        message: e.to_string(),
+    WheelSection::from_outline(parsed, &marks).map_err(|e| {
+        ConfigError::Field(FieldError::new(
+            landmarks.display().to_string(),
+            e.to_string(),
+        ))
     })
 }
 
 /// Runs the modal analysis of `section` and writes the report into `dir`.
 pub fn write_modal_report(
     section: &WheelSection,
-    config: &ModalConfig,
+    analysis: &WheelAnalysis,
     grid: &[f64],
     vtk_slices: usize,
     dir: &Path,
 ) -> Result<ModalSolution> {
-    let material = config.material.to_material()?;
-    let model = WheelModel::new(section, &material, &config.modal)?;
+    let model = analysis.model(section)?;
     let solution = model.solve()?;
     write_section_files(section, dir)?;
     write_atomic(dir, "modes.csv", modes_csv(&solution).as_bytes())?;
-    let quality = model.mesh.quality();
+    let quality = model.mesh().quality();
     let summary = serde_json::json!({
         "section": {
             "wheel_radius_m": section.wheel_radius,
-            "mass_kg": material.density * section.volume(),
+            "mass_kg": analysis.mass(section),
             "ring_radii_m": section.ring_radii,
             "contact_point_m": section.contact_point,
         },
@@ -215,7 +119,7 @@ pub fn write_modal_report(
             "max_edge_m": quality.max_edge,
             "min_jacobian_ratio": quality.min_jacobian_ratio,
         },
-        "options": config.modal,
+        "options": analysis.config().modal,
         "timings_ms": {
             "mesh": solution.timings.mesh.as_secs_f64() * 1e3,
             "assembly": solution.timings.assembly.as_secs_f64() * 1e3,
@@ -395,7 +299,7 @@ fn receptance_chart(h: &WheelReceptance) -> LineChart {
 /// quadrilaterals), one displacement vector array per mode (the cos twin, reconstructed
 /// from the section amplitudes and the harmonic).
 fn modes_vtk(model: &WheelModel, solution: &ModalSolution, slices: usize) -> Vec<u8> {
-    let mesh = &model.mesh;
+    let mesh = model.mesh();
     let slices = slices.max(3);
     let mut corner = vec![usize::MAX; mesh.nodes.len()];
     let mut corners = Vec::new();
@@ -540,13 +444,13 @@ pub fn write_wheel_sections(template: &WheelTemplate, dir: &Path) -> Result<()> 
 /// Runs the fatigue check of `section` and writes the report into `dir`.
 pub fn write_fatigue_report(
     section: &WheelSection,
-    config: &ModalConfig,
+    analysis: &WheelAnalysis,
     dir: &Path,
 ) -> Result<FatigueResult> {
-    let material = config.material.to_material()?;
-    let model = WheelModel::new(section, &material, &config.modal)?;
+    let model = analysis.model(section)?;
     let mut factors = model.no_factorizations();
-    let result = fatigue_check(&model, &mut factors, &config.fatigue)?;
+    let result = analysis.fatigue(&model, &mut factors)?;
+    let config = analysis.config();
     write_section_files(section, dir)?;
     let c = &result.critical;
     let summary = serde_json::json!({
@@ -563,7 +467,7 @@ pub fn write_fatigue_report(
             "angle_deg": c.angle_deg,
         },
         "config": config.fatigue,
-        "mesh_elements": model.mesh.elements.len(),
+        "mesh_elements": model.mesh().elements.len(),
     });
     write_atomic(
         dir,
@@ -601,7 +505,7 @@ pub fn write_fatigue_report(
 
 /// Range per mesh node (NaN outside the evaluated web).
 fn node_ranges(model: &WheelModel, result: &FatigueResult) -> Vec<f64> {
-    let mut range = vec![f64::NAN; model.mesh.nodes.len()];
+    let mut range = vec![f64::NAN; model.mesh().nodes.len()];
     for n in &result.nodes {
         range[n.node] = n.range;
     }
@@ -637,7 +541,7 @@ fn colour(t: f64) -> String {
 /// The section's elements coloured by the stress range (grey outside the web), with the
 /// critical node marked.
 fn stress_map_svg(model: &WheelModel, result: &FatigueResult) -> String {
-    let mesh = &model.mesh;
+    let mesh = model.mesh();
     let range = node_ranges(model, result);
     let (mut z0, mut z1, mut r0, mut r1) = (
         f64::INFINITY,
@@ -721,7 +625,7 @@ fn stress_map_svg(model: &WheelModel, result: &FatigueResult) -> String {
 /// Legacy VTK (ASCII) of the section in the (z, r) plane with the stress range and its
 /// parts as point data (zero outside the evaluated web, flagged by `evaluated`).
 fn stress_map_vtk(model: &WheelModel, result: &FatigueResult) -> String {
-    let mesh = &model.mesh;
+    let mesh = model.mesh();
     let mut fields = vec![[0.0f64; 4]; mesh.nodes.len()];
     for n in &result.nodes {
         fields[n.node] = [n.range, n.sigma_max, n.sigma_min, 1.0];
@@ -766,32 +670,23 @@ fn stress_map_vtk(model: &WheelModel, result: &FatigueResult) -> String {
 /// Timoshenko track and writes the report into `dir`.
 pub fn write_noise_report(
     section: &WheelSection,
-    config: &ModalConfig,
+    analysis: &WheelAnalysis,
     grid: &[f64],
     dir: &Path,
 ) -> Result<WheelNoise> {
-    let material = config.material.to_material()?;
-    let model = WheelModel::new(section, &material, &config.modal)?;
+    let model = analysis.model(section)?;
     let solution = model.solve()?;
-    let track = crate::track_report::compute_track_table(&config.track, grid)?;
-    let radiation =
-        crate::track_report::compute_track_radiation(&config.track, &config.rolling, grid)?;
-    let setup = RollingSetup::new(
-        config.rolling.clone(),
-        track,
-        radiation,
-        config.track.rail.head_transverse_radius,
-        &config
-            .wheel_roughness
-            .clone()
-            .unwrap_or_else(RoughnessSpectrum::cnossos_cast_iron_wheel),
-        &config
-            .rail_roughness
-            .clone()
-            .unwrap_or_else(RoughnessSpectrum::iso3095_rail_limit),
-        &material,
-    );
-    let noise = wheel_noise(&setup, section, &solution.modes);
+    // The grid comes from the command line: a grid past the beam's validity names its flag.
+    let setup = analysis.rolling_setup(grid).map_err(|e| {
+        let field = if e.field == "frequency_grid" {
+            "--max-hz".to_string()
+        } else {
+            e.field
+        };
+        ConfigError::Field(FieldError::new(field, e.message))
+    })?;
+    let noise = analysis.noise(&setup, section, &solution.modes);
+    let config = analysis.config();
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut bands =
         String::from("band,centre_hz,wheel_swl_db,wheel_dba,rail_dba,sleeper_dba,total_dba\n");

@@ -279,8 +279,8 @@ mod tests {
     fn wheel_problem_configs_round_trip_with_every_optional_part() {
         // Every optional field set and unset: bincode is not self-describing, so a field
         // skipped when serialising would break the reply.
+        use quietwheel_core::pipeline::wheel_section::WheelProblemConfig;
         use quietwheel_core::track::TrackModel;
-        use quietwheel_core::wheel::problem::WheelProblemConfig;
         for outline in [None, Some("0 0\n0.1 0\n0.1 0.1\n0 0.1\n".to_string())] {
             let mut problem = WheelProblemConfig::default();
             problem.track.rail_outline = outline;

@@ -22,6 +22,7 @@
 //!   (an elliptic cylinder matches the exact low-frequency dipole within 0.5 dB at every
 //!   aspect ratio, the rail's powers change by less than 0.5 dB from 5 to 2 mm spacing).
 
+use crate::geometry::{SourceBox, SurfacePoint};
 use faer::{Mat, c64};
 use num_complex::Complex64;
 
@@ -31,24 +32,6 @@ pub fn hankel2(x: f64) -> [Complex64; 3] {
     let h1 = Complex64::new(libm::j1(x), -libm::y1(x));
     let h2 = h1 * (2.0 / x) - h0;
     [h0, h1, h2]
-}
-
-/// A quadrature point of a radiating surface.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SurfacePoint {
-    pub position: [f64; 2],
-    /// Outward unit normal.
-    pub normal: [f64; 2],
-    /// Length of surface the point stands for [m].
-    pub weight: f64,
-}
-
-/// A rectangular box of a section: its centre line and thickness (thesis 2.6.2.3).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SourceBox {
-    pub start: [f64; 2],
-    pub end: [f64; 2],
-    pub thickness: f64,
 }
 
 /// The thesis's placement (2.6.2.3): triplets along the centre lines of `boxes`, half the

@@ -8,6 +8,7 @@
 //! (`core/data/roughness_cnossos.csv`, `core/data/roughness_iso3095_limit.csv`; sources in
 //! their headers). Beyond a spectrum's tabulated range its end values hold.
 
+use crate::field::FieldError;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -64,24 +65,26 @@ impl RoughnessSpectrum {
             bands.push((wavelength, level));
         }
         let spectrum = Self { bands };
-        spectrum.validate()?;
+        spectrum.validate().map_err(|e| e.message)?;
         Ok(spectrum)
     }
 
-    /// At least one band, one level per band.
-    pub fn validate(&self) -> Result<(), String> {
+    /// At least one band, one level per band; the error names the spectrum itself (an
+    /// empty field path, to be placed with [`FieldError::within`]).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        let bad = |message: String| Err(FieldError::new("", message));
         if self.bands.is_empty() {
-            return Err("a roughness spectrum needs at least one band".into());
+            return bad("a roughness spectrum needs at least one band".into());
         }
         let mut seen = BTreeMap::new();
         for &(w, l) in &self.bands {
             if !(w.is_finite() && w > 0.0 && l.is_finite()) {
-                return Err(format!(
+                return bad(format!(
                     "band ({w} m, {l} dB): wavelength must be > 0, level finite"
                 ));
             }
             if seen.insert(wavelength_band(w), l).is_some() {
-                return Err(format!("two levels for the band of wavelength {w} m"));
+                return bad(format!("two levels for the band of wavelength {w} m"));
             }
         }
         Ok(())

@@ -20,95 +20,19 @@
 //! per one-third-octave band and Q is interpolated (linearly in log frequency) to the lines.
 
 use super::equivalent_sources::{
-    EquivalentSources, SurfacePoint, box_sources, offset_sources, rectangle_surface,
+    EquivalentSources, box_sources, offset_sources, rectangle_surface,
 };
-use crate::track::TimoshenkoTrack;
-use crate::track::config::TrackConfig;
-use crate::track::deformable::DeformableTrack;
+use crate::fe::material::Material;
+use crate::geometry::SurfacePoint;
+use crate::track::config::{SourceLayout, TrackConfig, TrackRadiationOptions};
+use crate::track::dynamics::TrackDynamics;
 use crate::track::rail_profile::RailProfile;
-use crate::track::slice::{RailMaterial, RailSlice};
-use crate::track::table::{ProcessCache, TrackError, TrackModel};
+use crate::track::slice::RailSlice;
+use crate::track::table::{ProcessCache, TrackError};
 use faer::{Mat, c64};
 use num_complex::Complex64;
 use std::f64::consts::PI;
 use std::sync::Arc;
-
-/// Options of the rail and sleeper radiation.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct TrackRadiationOptions {
-    /// Waves summed, the least decaying first (thesis 3.3.3: N_r = 20).
-    pub rail_waves: usize,
-    /// Points of the radiation grid per one-third-octave band.
-    pub points_per_band: usize,
-    /// Where the rail's triplets sit: `offset` (default: a curve inside the surface, every
-    /// `rail_source_spacing`) or `boxes` (the thesis's centre lines of head, web and foot,
-    /// for the parametric profile only; see docs/validation.md for its accuracy).
-    pub rail_sources: SourceLayout,
-    /// Spacing of the equivalent sources along the rail surface [m].
-    pub rail_source_spacing: f64,
-    /// Spacing of the equivalent sources along the sleeper surface [m].
-    pub sleeper_source_spacing: f64,
-}
-
-impl Default for TrackRadiationOptions {
-    fn default() -> Self {
-        Self {
-            rail_waves: 20,
-            points_per_band: 2,
-            rail_sources: SourceLayout::Offset,
-            rail_source_spacing: 0.005,
-            sleeper_source_spacing: 0.03,
-        }
-    }
-}
-
-impl TrackRadiationOptions {
-    /// Checks the ranges; the error names the field.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        let bad = |field: &str, message: String| Err((format!("track.radiation.{field}"), message));
-        if !(1..=500).contains(&self.rail_waves) {
-            return bad(
-                "rail_waves",
-                format!("must be in 1..=500, got {}", self.rail_waves),
-            );
-        }
-        if !(1..=50).contains(&self.points_per_band) {
-            return bad(
-                "points_per_band",
-                format!("must be in 1..=50, got {}", self.points_per_band),
-            );
-        }
-        if !(self.rail_source_spacing >= 0.001 && self.rail_source_spacing <= 0.05) {
-            return bad(
-                "rail_source_spacing",
-                format!(
-                    "must be in [0.001, 0.05] m, got {}",
-                    self.rail_source_spacing
-                ),
-            );
-        }
-        if !(self.sleeper_source_spacing >= 0.005 && self.sleeper_source_spacing <= 0.2) {
-            return bad(
-                "sleeper_source_spacing",
-                format!(
-                    "must be in [0.005, 0.2] m, got {}",
-                    self.sleeper_source_spacing
-                ),
-            );
-        }
-        Ok(())
-    }
-}
-
-/// Placement of the rail's equivalent sources.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SourceLayout {
-    #[default]
-    Offset,
-    Boxes,
-}
 
 /// A 2 x 2 Hermitian form of the contact force (vertical, lateral) [W/N^2].
 pub type PowerForm = [[Complex64; 2]; 2];
@@ -291,9 +215,8 @@ fn compute_radiation(
     let ratio = config.sleeper.width / config.foundation.sleeper_spacing;
     let mut rail = Vec::with_capacity(grid.len());
     let mut sleeper = Vec::with_capacity(grid.len());
-    match config.model {
-        TrackModel::Deformable => {
-            let track = DeformableTrack::new(config, &outline, &config.deformable)?;
+    match TrackDynamics::new(config)? {
+        TrackDynamics::Deformable(track) => {
             let RailSurface {
                 points: surface,
                 interpolation,
@@ -342,9 +265,8 @@ fn compute_radiation(
                 sleeper.push(qs);
             }
         }
-        TrackModel::Timoshenko => {
-            let beams = TimoshenkoTrack::new(config)?;
-            let material = RailMaterial {
+        TrackDynamics::Timoshenko(beams) => {
+            let material = Material {
                 youngs_modulus: config.rail.youngs_modulus,
                 poisson_ratio: config.rail.poisson_ratio,
                 density: config.rail.density,
@@ -416,9 +338,10 @@ fn interpolate(grid: &[f64], values: &[PowerForm], lines: &[f64]) -> Vec<PowerFo
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::track::TrackModel;
 
     fn rail_slice() -> RailSlice {
-        let material = RailMaterial {
+        let material = Material {
             youngs_modulus: 2.1e11,
             poisson_ratio: 0.3,
             density: 7850.0,

@@ -1,4 +1,4 @@
-//! Wheel rolling noise with a Timoshenko track (thesis 2.3.3, 2.5.2, 2.6.1, 3.7.1): the
+//! Wheel rolling noise on the config's track (thesis 2.3.3, 2.5.2, 2.6.1, 3.7.1): the
 //! contact receptances (Eq. 2.83, 2.87-2.88, Kalker's C22 of Table 2.3), the coupled
 //! wheel/rail/contact response to a unit vertical roughness per frequency line (Eq.
 //! 2.7-2.13), the modal ring and tyre velocities, the radiation efficiencies of Eq.
@@ -16,8 +16,9 @@ use crate::acoustics::bands::{a_weighting, band_centre, band_of};
 use crate::acoustics::roughness::{
     RoughnessSpectrum, contact_filter, line_mean_squares, remington_filter,
 };
-use crate::axisymmetric::Material;
 use crate::contact::{ContactRadii, HertzContact};
+use crate::fe::material::Material;
+use crate::field::FieldError;
 use crate::track::TrackTable;
 use crate::wheel::modal::Mode;
 use crate::wheel::section::WheelSection;
@@ -74,7 +75,8 @@ impl Default for RollingConfig {
 }
 
 impl RollingConfig {
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks ranges; errors name the field within the `rolling` table.
+    pub fn validate(&self) -> Result<(), FieldError> {
         for (field, value) in [
             ("speed_kmh", self.speed_kmh),
             ("wheel_load", self.wheel_load),
@@ -82,29 +84,39 @@ impl RollingConfig {
             ("sound_speed", self.sound_speed),
         ] {
             if !(value.is_finite() && value > 0.0) {
-                return Err(format!("rolling.{field} = {value}: must be finite and > 0"));
+                return Err(FieldError::new(
+                    field,
+                    format!("must be finite and > 0, got {value}"),
+                ));
             }
         }
         if self.wheel_transverse_radius.is_nan() || self.wheel_transverse_radius <= 0.0 {
-            return Err(format!(
-                "rolling.wheel_transverse_radius = {}: must be > 0 (inf for a conical tread)",
-                self.wheel_transverse_radius
+            return Err(FieldError::new(
+                "wheel_transverse_radius",
+                format!(
+                    "must be > 0 (inf for a conical tread), got {}",
+                    self.wheel_transverse_radius
+                ),
             ));
         }
         if let ContactFilter::Remington { beta } = self.contact_filter
             && !(beta.is_finite() && beta > 0.0)
         {
-            return Err(format!(
-                "rolling.contact_filter.remington.beta = {beta}: must be > 0"
+            return Err(FieldError::new(
+                "contact_filter.remington.beta",
+                format!("must be > 0, got {beta}"),
             ));
         }
         if !(1..=50).contains(&self.first_band)
             || self.last_band < self.first_band
             || self.last_band > 50
         {
-            return Err(format!(
-                "rolling.first_band = {}, rolling.last_band = {}: need 1 <= first <= last <= 50",
-                self.first_band, self.last_band
+            return Err(FieldError::new(
+                "last_band",
+                format!(
+                    "need 1 <= first_band <= last_band <= 50, got first_band = {}, last_band = {}",
+                    self.first_band, self.last_band
+                ),
             ));
         }
         Ok(())
@@ -488,7 +500,7 @@ pub fn wheel_noise(setup: &RollingSetup, section: &WheelSection, modes: &[Mode])
 mod tests {
     use super::*;
     use crate::acoustics::track_noise::{Air, track_radiation};
-    use crate::axisymmetric::Material;
+    use crate::fe::material::Material;
     use crate::track::{TimoshenkoTrack, TrackConfig};
     use crate::wheel::modal::{ModalOptions, WheelModel};
     use crate::wheel::section::{WheelGenes, WheelTemplate};

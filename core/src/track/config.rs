@@ -10,7 +10,7 @@
 use super::deformable::DeformableOptions;
 use super::rail_profile::RailProfile;
 use super::table::TrackModel;
-use crate::acoustics::track_noise::TrackRadiationOptions;
+use crate::field::FieldError;
 use crate::geometry::{Outline, OutlineError};
 use serde::{Deserialize, Serialize};
 
@@ -159,38 +159,24 @@ impl Default for TrackConfig {
     }
 }
 
-/// A track parameter out of its range; `field` is the path in a config file.
-#[derive(Debug, thiserror::Error, PartialEq)]
-#[error("{field}: {message}")]
-pub struct TrackConfigError {
-    pub field: String,
-    pub message: String,
-}
-
-fn check(
-    field: &str,
-    value: f64,
-    min: f64,
-    max: f64,
-    open_min: bool,
-) -> Result<(), TrackConfigError> {
+fn check(field: &str, value: f64, min: f64, max: f64, open_min: bool) -> Result<(), FieldError> {
     let ok = value.is_finite() && value <= max && if open_min { value > min } else { value >= min };
     if ok {
         Ok(())
     } else {
-        Err(TrackConfigError {
-            field: field.to_string(),
-            message: format!(
+        Err(FieldError::new(
+            field,
+            format!(
                 "must be {} {min} and <= {max}, got {value}",
                 if open_min { ">" } else { ">=" }
             ),
-        })
+        ))
     }
 }
 
 impl TrackConfig {
     /// Checks every parameter against its physical range.
-    pub fn validate(&self) -> Result<(), TrackConfigError> {
+    pub fn validate(&self) -> Result<(), FieldError> {
         let r = &self.rail;
         check(
             "track.rail.youngs_modulus",
@@ -201,7 +187,7 @@ impl TrackConfig {
         )?;
         check("track.rail.poisson_ratio", r.poisson_ratio, -1.0, 0.5, true)?;
         if r.poisson_ratio >= 0.5 {
-            return Err(TrackConfigError {
+            return Err(FieldError {
                 field: "track.rail.poisson_ratio".into(),
                 message: format!("must be < 0.5, got {}", r.poisson_ratio),
             });
@@ -296,31 +282,25 @@ impl TrackConfig {
         check("track.sleeper.length", s.length, 0.0, 10.0, true)?;
         check("track.sleeper.height", s.height, 0.0, 10.0, true)?;
         check("track.sleeper.width", s.width, 0.0, 10.0, true)?;
-        if let Err(super::deformable::DeformableError::Option { field, message }) =
-            self.deformable.validate()
-        {
-            return Err(TrackConfigError { field, message });
+        if let Err(super::deformable::DeformableError::Option(e)) = self.deformable.validate() {
+            return Err(e);
         }
         self.radiation
             .validate()
-            .map_err(|(field, message)| TrackConfigError { field, message })?;
-        if self.rail_outline.is_some()
-            && self.radiation.rail_sources == crate::acoustics::track_noise::SourceLayout::Boxes
-        {
-            return Err(TrackConfigError {
-                field: "track.radiation.rail_sources".into(),
-                message:
-                    "`boxes` needs the parametric rail_profile; use `offset` with rail_outline"
-                        .into(),
-            });
+            .map_err(|e| e.within("track.radiation"))?;
+        if self.rail_outline.is_some() && self.radiation.rail_sources == SourceLayout::Boxes {
+            return Err(FieldError::new(
+                "track.radiation.rail_sources",
+                "`boxes` needs the parametric rail_profile; use `offset` with rail_outline",
+            ));
         }
-        self.rail_section().map_err(|e| TrackConfigError {
-            field: if self.rail_outline.is_some() {
-                "track.rail_outline".into()
+        self.rail_section().map_err(|e| {
+            let field = if self.rail_outline.is_some() {
+                "track.rail_outline"
             } else {
-                "track.rail_profile".into()
-            },
-            message: e.to_string(),
+                "track.rail_profile"
+            };
+            FieldError::new(field, e.to_string())
         })?;
         Ok(())
     }
@@ -342,6 +322,83 @@ impl TrackConfig {
     pub fn shear_modulus(&self) -> f64 {
         self.rail.youngs_modulus / (2.0 * (1.0 + self.rail.poisson_ratio))
     }
+}
+
+/// Options of the rail and sleeper radiation.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrackRadiationOptions {
+    /// Waves summed, the least decaying first (thesis 3.3.3: N_r = 20).
+    pub rail_waves: usize,
+    /// Points of the radiation grid per one-third-octave band.
+    pub points_per_band: usize,
+    /// Where the rail's triplets sit: `offset` (default: a curve inside the surface, every
+    /// `rail_source_spacing`) or `boxes` (the thesis's centre lines of head, web and foot,
+    /// for the parametric profile only; see docs/validation.md for its accuracy).
+    pub rail_sources: SourceLayout,
+    /// Spacing of the equivalent sources along the rail surface [m].
+    pub rail_source_spacing: f64,
+    /// Spacing of the equivalent sources along the sleeper surface [m].
+    pub sleeper_source_spacing: f64,
+}
+
+impl Default for TrackRadiationOptions {
+    fn default() -> Self {
+        Self {
+            rail_waves: 20,
+            points_per_band: 2,
+            rail_sources: SourceLayout::Offset,
+            rail_source_spacing: 0.005,
+            sleeper_source_spacing: 0.03,
+        }
+    }
+}
+
+impl TrackRadiationOptions {
+    /// Checks the ranges; the error names the field within the `radiation` table.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        let bad = |field: &str, message: String| Err(FieldError::new(field, message));
+        if !(1..=500).contains(&self.rail_waves) {
+            return bad(
+                "rail_waves",
+                format!("must be in 1..=500, got {}", self.rail_waves),
+            );
+        }
+        if !(1..=50).contains(&self.points_per_band) {
+            return bad(
+                "points_per_band",
+                format!("must be in 1..=50, got {}", self.points_per_band),
+            );
+        }
+        if !(self.rail_source_spacing >= 0.001 && self.rail_source_spacing <= 0.05) {
+            return bad(
+                "rail_source_spacing",
+                format!(
+                    "must be in [0.001, 0.05] m, got {}",
+                    self.rail_source_spacing
+                ),
+            );
+        }
+        if !(self.sleeper_source_spacing >= 0.005 && self.sleeper_source_spacing <= 0.2) {
+            return bad(
+                "sleeper_source_spacing",
+                format!(
+                    "must be in [0.005, 0.2] m, got {}",
+                    self.sleeper_source_spacing
+                ),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Placement of the rail's equivalent sources.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SourceLayout {
+    #[default]
+    Offset,
+    Boxes,
 }
 
 #[cfg(test)]

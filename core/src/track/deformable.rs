@@ -22,8 +22,10 @@
 //! convergence, and the Timoshenko beam.
 
 use super::config::{SupportConfig, TrackConfig};
-use super::slice::{Direction, RailMaterial, RailSlice, SliceError, is_longitudinal};
+use super::slice::{Direction, RailSlice, SliceError, is_longitudinal};
 use super::table::RailReceptance;
+use crate::fe::material::Material;
+use crate::field::FieldError;
 use crate::geometry::Outline;
 use crate::numerics::lanczos::{
     Lanczos, LanczosError, LanczosOptions, ShiftedPencil, SparsePencil,
@@ -78,8 +80,8 @@ impl Default for DeformableOptions {
 /// Why the deformable model could not be built or solved.
 #[derive(Debug, thiserror::Error)]
 pub enum DeformableError {
-    #[error("{field}: {message}")]
-    Option { field: String, message: String },
+    #[error("{0}")]
+    Option(FieldError),
     #[error(transparent)]
     Slice(#[from] SliceError),
     #[error("rail basis: {0}")]
@@ -93,10 +95,9 @@ pub enum DeformableError {
 impl DeformableOptions {
     pub fn validate(&self) -> Result<(), DeformableError> {
         let bad = |field: &str, message: String| {
-            Err(DeformableError::Option {
-                field: format!("track.deformable.{field}"),
-                message,
-            })
+            Err(DeformableError::Option(
+                FieldError::new(field, message).within("track.deformable"),
+            ))
         };
         if !(self.max_element_size >= 0.002 && self.max_element_size <= 0.05) {
             return bad(
@@ -372,12 +373,9 @@ impl DeformableTrack {
         options: &DeformableOptions,
         reduced: bool,
     ) -> Result<Self, DeformableError> {
-        track.validate().map_err(|e| DeformableError::Option {
-            field: e.field,
-            message: e.message,
-        })?;
+        track.validate().map_err(DeformableError::Option)?;
         options.validate()?;
-        let material = RailMaterial {
+        let material = Material {
             youngs_modulus: track.rail.youngs_modulus,
             poisson_ratio: track.rail.poisson_ratio,
             density: track.rail.density,

@@ -233,7 +233,7 @@ mod tests {
 
     fn default_beam() -> LateralTorsionalBeam {
         let track = TrackConfig::default();
-        let material = crate::track::slice::RailMaterial {
+        let material = crate::fe::material::Material {
             youngs_modulus: track.rail.youngs_modulus,
             poisson_ratio: track.rail.poisson_ratio,
             density: track.rail.density,
@@ -266,7 +266,7 @@ mod tests {
                 .to_vec(),
         )
         .unwrap();
-        let material = crate::track::slice::RailMaterial {
+        let material = crate::fe::material::Material {
             youngs_modulus: track.rail.youngs_modulus,
             poisson_ratio: track.rail.poisson_ratio,
             density: track.rail.density,

@@ -9,10 +9,13 @@
 //! * [`torsion`], [`lateral_torsional`]: the section's torsion constants and a beam that
 //!   bends laterally and twists, the second formulation the deformable model's lateral
 //!   receptance is checked against.
+//! * [`dynamics`]: the rail model a configuration names, the one seam the track table and
+//!   the rail radiation build their model through.
 //! * [`table`]: the per-track receptance table on the analysis grid, cached by config.
 
 pub mod config;
 pub mod deformable;
+pub mod dynamics;
 pub mod lateral_torsional;
 pub mod rail_profile;
 pub mod slice;

@@ -11,7 +11,7 @@
 //! radius that matters for the wheel/rail contact (Table 4.2) changes the area by about
 //! 1 %, which the calibration absorbs, and does not matter for the rail's bending.
 
-use crate::acoustics::equivalent_sources::SourceBox;
+use crate::geometry::SourceBox;
 use crate::geometry::{Outline, OutlineError};
 
 /// Dimensions of a rail profile in metres; slopes as rise over run.

@@ -1,17 +1,11 @@
-//! Finite-element matrices of a rail slice (thesis 2.4.3, Eq. 2.38-2.40): the rail
-//! cross-section is meshed with 6-node triangles and extruded over a slice of length L with
-//! linear interpolation along the rail, u(x, y, z) = sum_i N_i(x, y) (l_L(z) u_iL +
-//! l_R(z) u_iR), l_L = 1 - z / L, l_R = z / L. Three displacements per node: lateral u_x,
-//! vertical u_y, longitudinal u_z; the outline convention is x lateral, y vertical with the
-//! foot at y = 0.
+//! The rail slice model (thesis 2.4.3, Eq. 2.38-2.40): the rail cross-section meshed with
+//! 6-node triangles, each extruded over a slice of length L with linear interpolation along
+//! the rail, u(x, y, z) = sum_i N_i(x, y) (l_L(z) u_iL + l_R(z) u_iR), l_L = 1 - z / L,
+//! l_R = z / L (the element of `crate::fe::rail_slice`). Three displacements per node:
+//! lateral u_x, vertical u_y, longitudinal u_z; the outline convention is x lateral, y
+//! vertical with the foot at y = 0.
 //!
-//! With the strain written as eps = B0 u + B1 du/dz (B0 from the in-plane derivatives, B1
-//! the coefficient of the z-derivative), the cross-section integrals
-//!
-//! ```text
-//! K0 = int B0^T C B0 dA,   K1 = int B0^T C B1 dA,   K2 = int B1^T C B1 dA,   M0 = int rho N^T N dA
-//! ```
-//!
+//! The assembled cross-section integrals K0, K1, K2 and M0 of the elements
 //! give the slice's left/right blocks exactly (the z-integrals of l_a l_b, l_a l_b', l_a' l_b'):
 //!
 //! ```text
@@ -25,15 +19,14 @@
 //! the foot width, connecting the foot's bottom surface to the sleeper (consistent edge
 //! integrals of the quadratic boundary edges).
 
-use crate::acoustics::equivalent_sources::SurfacePoint;
-use crate::geometry::Outline;
-use crate::mesh::{Mesh, MeshError, MeshOptions, TRIANGLE_GAUSS_6, mesh_outline};
+use crate::fe::material::Material;
+use crate::fe::rail_slice::{ELEMENT_DOFS, edge_integrals, element_parts};
+use crate::geometry::{Outline, SurfacePoint};
+use crate::mesh::{Mesh, MeshError, MeshOptions, mesh_outline};
 use crate::numerics::sparse::{SparseError, SymmetricPattern};
 
-/// Dofs per node: lateral, vertical, longitudinal.
-pub const NODE_DOFS: usize = 3;
-/// Local dofs of a 6-node element.
-const ELEMENT_DOFS: usize = 18;
+pub use crate::fe::rail_slice::NODE_DOFS;
+
 /// Foot-bottom tolerance relative to the rail height.
 const FOOT_TOLERANCE: f64 = 1e-6;
 /// Mass coefficient [1/s^2] that removes the rigid motions from a static in-plane solve.
@@ -56,14 +49,6 @@ impl Direction {
             Direction::Lateral => 0,
         }
     }
-}
-
-/// Elastic constants of the rail steel.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RailMaterial {
-    pub youngs_modulus: f64,
-    pub poisson_ratio: f64,
-    pub density: f64,
 }
 
 /// Why a rail slice could not be built.
@@ -110,7 +95,7 @@ impl RailSlice {
     pub fn new(
         outline: &Outline,
         max_element_size: f64,
-        material: &RailMaterial,
+        material: &Material,
         contact_x: f64,
     ) -> Result<Self, SliceError> {
         let mesh = mesh_outline(
@@ -385,110 +370,6 @@ pub fn is_longitudinal(d: usize) -> bool {
     d % NODE_DOFS == 2
 }
 
-/// The cross-section integrals of one element, row-major 18 x 18.
-struct ElementParts {
-    k0: [f64; ELEMENT_DOFS * ELEMENT_DOFS],
-    k1: [f64; ELEMENT_DOFS * ELEMENT_DOFS],
-    k2: [f64; ELEMENT_DOFS * ELEMENT_DOFS],
-    m0: [f64; ELEMENT_DOFS * ELEMENT_DOFS],
-}
-
-/// Isotropic elasticity for the strain order [e_xx, e_yy, e_zz, g_xy, g_yz, g_zx].
-fn elasticity(material: &RailMaterial) -> [[f64; 6]; 6] {
-    let (e, nu) = (material.youngs_modulus, material.poisson_ratio);
-    let lambda = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
-    let mu = e / (2.0 * (1.0 + nu));
-    let mut c = [[0.0; 6]; 6];
-    for i in 0..3 {
-        c[i][..3].fill(lambda);
-        c[i][i] = lambda + 2.0 * mu;
-        c[i + 3][i + 3] = mu;
-    }
-    c
-}
-
-fn element_parts(mesh: &Mesh, e: usize, material: &RailMaterial) -> ElementParts {
-    let c = elasticity(material);
-    let mut parts = ElementParts {
-        k0: [0.0; ELEMENT_DOFS * ELEMENT_DOFS],
-        k1: [0.0; ELEMENT_DOFS * ELEMENT_DOFS],
-        k2: [0.0; ELEMENT_DOFS * ELEMENT_DOFS],
-        m0: [0.0; ELEMENT_DOFS * ELEMENT_DOFS],
-    };
-    for &(xi, eta, weight) in &TRIANGLE_GAUSS_6 {
-        let p = mesh.map_point(e, xi, eta);
-        let w = weight * p.jacobian;
-        // B0: in-plane derivatives; B1: coefficient of d/dz.
-        let mut b0 = [[0.0; ELEMENT_DOFS]; 6];
-        let mut b1 = [[0.0; ELEMENT_DOFS]; 6];
-        for k in 0..6 {
-            let (n, dx, dy) = (p.shape[k], p.d_first[k], p.d_second[k]);
-            let (ux, uy, uz) = (3 * k, 3 * k + 1, 3 * k + 2);
-            b0[0][ux] = dx;
-            b0[1][uy] = dy;
-            b0[3][ux] = dy;
-            b0[3][uy] = dx;
-            b0[4][uz] = dy;
-            b0[5][uz] = dx;
-            b1[2][uz] = n;
-            b1[4][uy] = n;
-            b1[5][ux] = n;
-        }
-        let cb0 = multiply(&c, &b0);
-        let cb1 = multiply(&c, &b1);
-        for i in 0..ELEMENT_DOFS {
-            for j in 0..ELEMENT_DOFS {
-                let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
-                for r in 0..6 {
-                    s0 += b0[r][i] * cb0[r][j];
-                    s1 += b0[r][i] * cb1[r][j];
-                    s2 += b1[r][i] * cb1[r][j];
-                }
-                parts.k0[i * ELEMENT_DOFS + j] += w * s0;
-                parts.k1[i * ELEMENT_DOFS + j] += w * s1;
-                parts.k2[i * ELEMENT_DOFS + j] += w * s2;
-            }
-        }
-        for a in 0..6 {
-            for b in 0..6 {
-                let m = w * material.density * p.shape[a] * p.shape[b];
-                for d in 0..NODE_DOFS {
-                    parts.m0[(3 * a + d) * ELEMENT_DOFS + 3 * b + d] += m;
-                }
-            }
-        }
-    }
-    parts
-}
-
-fn multiply(c: &[[f64; 6]; 6], b: &[[f64; ELEMENT_DOFS]; 6]) -> [[f64; ELEMENT_DOFS]; 6] {
-    let mut out = [[0.0; ELEMENT_DOFS]; 6];
-    for r in 0..6 {
-        for k in 0..6 {
-            if c[r][k] != 0.0 {
-                for j in 0..ELEMENT_DOFS {
-                    out[r][j] += c[r][k] * b[k][j];
-                }
-            }
-        }
-    }
-    out
-}
-
-/// Consistent mass-type integrals of a straight 3-node edge of length `length`:
-/// int N_i N_j ds and int N_i ds, node order (corner, corner, mid).
-fn edge_integrals(length: f64) -> ([[f64; 3]; 3], [f64; 3]) {
-    let s = length / 30.0;
-    (
-        [
-            [4.0 * s, -s, 2.0 * s],
-            [-s, 4.0 * s, 2.0 * s],
-            [2.0 * s, 2.0 * s, 16.0 * s],
-        ],
-        [length / 6.0, length / 6.0, 4.0 * length / 6.0],
-    )
-}
-
 type PadLayer = ([Vec<f64>; 2], [Vec<f64>; 2], f64);
 
 /// Pad matrices on the foot's bottom edges (both corners at y = 0).
@@ -579,8 +460,8 @@ mod tests {
     use super::*;
     use crate::track::rail_profile::RailProfile;
 
-    fn steel() -> RailMaterial {
-        RailMaterial {
+    fn steel() -> Material {
+        Material {
             youngs_modulus: 2.1e11,
             poisson_ratio: 0.3,
             density: 7850.0,

@@ -4,10 +4,11 @@
 //! computed once per track configuration and grid and kept in a small in-memory cache that
 //! every evaluator of the process shares.
 
-use super::config::{TrackConfig, TrackConfigError};
-use super::deformable::{DeformableError, DeformableTrack};
-use super::slice::Direction;
-use super::timoshenko::{BeyondValidityLimit, TimoshenkoTrack};
+use super::config::TrackConfig;
+use super::deformable::DeformableError;
+use super::dynamics::TrackDynamics;
+use super::timoshenko::BeyondValidityLimit;
+use crate::field::FieldError;
 use num_complex::Complex64;
 use std::sync::{Arc, Mutex};
 
@@ -44,7 +45,7 @@ pub enum TrackModel {
 #[derive(Debug, thiserror::Error)]
 pub enum TrackError {
     #[error("{0}")]
-    Config(#[from] TrackConfigError),
+    Config(#[from] FieldError),
     #[error("{0}")]
     Validity(#[from] BeyondValidityLimit),
     #[error("{0}")]
@@ -61,7 +62,7 @@ impl TrackError {
         match self {
             TrackError::Config(e) => e.field.clone(),
             TrackError::Validity(_) => "frequency_grid".into(),
-            TrackError::Deformable(DeformableError::Option { field, .. }) => field.clone(),
+            TrackError::Deformable(DeformableError::Option(e)) => e.field.clone(),
             TrackError::Deformable(_) | TrackError::Outline(_) | TrackError::Slice(_) => {
                 "track.rail_profile".into()
             }
@@ -123,26 +124,5 @@ pub fn compute_table(
     config: &TrackConfig,
     frequencies_hz: &[f64],
 ) -> Result<TrackTable, TrackError> {
-    config.validate()?;
-    match config.model {
-        TrackModel::Timoshenko => Ok(TimoshenkoTrack::new(config)?.tabulate(frequencies_hz)?),
-        TrackModel::Deformable => {
-            let outline = config.rail_section()?;
-            let track = DeformableTrack::new(config, &outline, &config.deformable)?;
-            let mut table = TrackTable {
-                frequencies_hz: frequencies_hz.to_vec(),
-                receptance: Vec::with_capacity(frequencies_hz.len()),
-                decay_db_per_m: Vec::with_capacity(frequencies_hz.len()),
-            };
-            for &f in frequencies_hz {
-                let waves = track.solve(f)?;
-                table.receptance.push(waves.receptance);
-                table.decay_db_per_m.push([
-                    waves.track_decay_db_per_m(Direction::Vertical),
-                    waves.track_decay_db_per_m(Direction::Lateral),
-                ]);
-            }
-            Ok(table)
-        }
-    }
+    TrackDynamics::new(config)?.tabulate(frequencies_hz)
 }

@@ -8,8 +8,9 @@
 //! The model holds while rho I omega^2 < G A kappa (2.4.2): beyond, C3 changes sign and the
 //! beam theory breaks down; [`TimoshenkoTrack::check_frequency`] reports it.
 
-use super::config::{BendingConfig, SupportConfig, TrackConfig, TrackConfigError};
+use super::config::{BendingConfig, SupportConfig, TrackConfig};
 use super::table::{RailReceptance, TrackTable};
+use crate::field::FieldError;
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
@@ -167,7 +168,7 @@ pub struct TimoshenkoTrack {
 }
 
 impl TimoshenkoTrack {
-    pub fn new(config: &TrackConfig) -> Result<Self, TrackConfigError> {
+    pub fn new(config: &TrackConfig) -> Result<Self, FieldError> {
         config.validate()?;
         Ok(Self {
             vertical: TimoshenkoBeam::new(

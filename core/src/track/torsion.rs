@@ -19,7 +19,8 @@
 //! warping function is orthogonal to x and y (Trefftz's definition), and the warping
 //! constant is Gamma = int omega_S^2 dA with int omega_S dA = 0.
 
-use crate::mesh::{Mesh, TRIANGLE_GAUSS_6};
+use crate::fe::element::TRIANGLE_GAUSS_6;
+use crate::mesh::Mesh;
 use crate::numerics::dot;
 use crate::numerics::sparse::{SparseError, SymmetricPattern};
 

@@ -19,6 +19,7 @@
 //! delta_sigma is below the permissible range Delta A_m (360 MPa for a machined web,
 //! 290 MPa unmachined); the margin is Delta A_m / delta_sigma_c.
 
+use crate::field::FieldError;
 use crate::wheel::modal::{
     BoundaryProbe, Factorizations, ModalError, WheelModel, boundary_crossings,
 };
@@ -108,8 +109,8 @@ impl Default for FatigueConfig {
 }
 
 impl FatigueConfig {
-    /// Checks ranges; errors name the field.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks ranges; errors name the field within the `fatigue` table.
+    pub fn validate(&self) -> Result<(), FieldError> {
         let positive = [
             ("half_axle_load", self.half_axle_load),
             ("permissible_range", self.permissible_range),
@@ -117,35 +118,39 @@ impl FatigueConfig {
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
-                return Err(format!("fatigue.{field} = {value}: must be finite and > 0"));
+                return Err(FieldError::new(
+                    field,
+                    format!("must be finite and > 0, got {value}"),
+                ));
             }
         }
         if self.patch_half_length > 0.05 {
-            return Err(format!(
-                "fatigue.patch_half_length = {}: must be at most 0.05 m",
-                self.patch_half_length
+            return Err(FieldError::new(
+                "patch_half_length",
+                format!("must be at most 0.05 m, got {}", self.patch_half_length),
             ));
         }
         if self.max_harmonic > 64 {
-            return Err(format!(
-                "fatigue.max_harmonic = {}: must be in [0, 64]",
-                self.max_harmonic
+            return Err(FieldError::new(
+                "max_harmonic",
+                format!("must be in [0, 64], got {}", self.max_harmonic),
             ));
         }
         if !(8..=3600).contains(&self.angles) {
-            return Err(format!(
-                "fatigue.angles = {}: must be in [8, 3600]",
-                self.angles
+            return Err(FieldError::new(
+                "angles",
+                format!("must be in [8, 3600], got {}", self.angles),
             ));
         }
         if self.cases.is_empty() {
-            return Err("fatigue.cases: at least one load case is needed".into());
+            return Err(FieldError::new("cases", "at least one load case is needed"));
         }
         for (i, case) in self.cases.iter().enumerate() {
             for (j, load) in case.loads.iter().enumerate() {
                 if !load.factor.is_finite() {
-                    return Err(format!(
-                        "fatigue.cases[{i}].loads[{j}].factor must be finite"
+                    return Err(FieldError::new(
+                        format!("cases[{i}].loads[{j}].factor"),
+                        "must be finite",
                     ));
                 }
                 let value = match load.point {
@@ -153,8 +158,9 @@ impl FatigueConfig {
                     LoadPoint::FlangeFlank { height } | LoadPoint::FlangeBack { height } => height,
                 };
                 if !(value.is_finite() && value >= 0.0) {
-                    return Err(format!(
-                        "fatigue.cases[{i}].loads[{j}].point: {value} must be a finite length >= 0"
+                    return Err(FieldError::new(
+                        format!("cases[{i}].loads[{j}].point"),
+                        format!("must be a finite length >= 0, got {value}"),
                     ));
                 }
             }
@@ -207,7 +213,7 @@ pub struct LoadCases {
 impl LoadCases {
     /// Locates every load's patch on the model's boundary.
     pub fn new(model: &WheelModel, config: &FatigueConfig) -> Result<Self, ModalError> {
-        let edges = model.mesh.boundary_edges();
+        let edges = model.mesh().boundary_edges();
         let a = config.patch_half_length;
         let mut cases = Vec::with_capacity(config.cases.len());
         let mut beta = Vec::with_capacity(config.cases.len());
@@ -227,7 +233,7 @@ impl LoadCases {
         Ok(Self {
             cases,
             beta,
-            dofs: 3 * model.mesh.nodes.len(),
+            dofs: 3 * model.mesh().nodes.len(),
         })
     }
 
@@ -274,7 +280,7 @@ fn patch_points(
     point: LoadPoint,
     half: f64,
 ) -> Result<Patch, ModalError> {
-    let section = &model.section;
+    let section = model.section();
     let weights = [0.125, 0.25, 0.25, 0.25, 0.125];
     let offsets = [-1.0, -0.5, 0.0, 0.5, 1.0];
     let mut points = Vec::with_capacity(5);
@@ -286,14 +292,14 @@ fn patch_points(
     for (w, o) in weights.iter().zip(offsets) {
         let probe = match point {
             // The outermost boundary point at this z: the tread.
-            LoadPoint::Tread { z } => boundary_crossings(&model.mesh, edges, 0, z + o * half)
+            LoadPoint::Tread { z } => boundary_crossings(model.mesh(), edges, 0, z + o * half)
                 .into_iter()
                 .max_by(|a, b| a.point.1.total_cmp(&b.point.1)),
             // At this radius above the tread, the flange's faces (flange-side of the
             // rolling circle): the flank has the larger z of the two, the back the smaller.
             LoadPoint::FlangeFlank { height } | LoadPoint::FlangeBack { height } => {
                 let flange = boundary_crossings(
-                    &model.mesh,
+                    model.mesh(),
                     edges,
                     1,
                     section.wheel_radius + height + o * half,
@@ -322,7 +328,7 @@ fn patch_points(
 /// Nodal stresses of harmonic `harmonic` from full displacement vectors (averaged over
 /// the elements sharing each node), one field per displacement vector.
 pub fn nodal_stresses(model: &WheelModel, harmonic: u32, displacement: &[f64]) -> NodalStress {
-    let all: Vec<usize> = (0..model.mesh.elements.len()).collect();
+    let all: Vec<usize> = (0..model.mesh().elements.len()).collect();
     nodal_stresses_of(model, harmonic, &[displacement], &all)
         .pop()
         .expect("one field")
@@ -335,8 +341,8 @@ fn nodal_stresses_of(
     displacements: &[&[f64]],
     elements: &[usize],
 ) -> Vec<NodalStress> {
-    let mesh = &model.mesh;
-    let d = model.material.elasticity();
+    let mesh = model.mesh();
+    let d = model.material().elasticity();
     let n = f64::from(harmonic);
     let mut sums = vec![vec![[0.0; 6]; mesh.nodes.len()]; displacements.len()];
     let mut counts = vec![0usize; mesh.nodes.len()];
@@ -392,22 +398,24 @@ pub fn fatigue_check(
     factors: &mut Factorizations,
     config: &FatigueConfig,
 ) -> Result<FatigueResult, ModalError> {
-    config.validate().map_err(ModalError::Options)?;
+    config
+        .validate()
+        .map_err(|e| ModalError::Options(e.within("fatigue")))?;
     let cases = config.cases.len();
-    let section = &model.section;
-    let web: Vec<usize> = (0..model.mesh.nodes.len())
+    let section = model.section();
+    let web: Vec<usize> = (0..model.mesh().nodes.len())
         .filter(|&i| {
-            let r = model.mesh.nodes[i][1];
+            let r = model.mesh().nodes[i][1];
             r >= section.hub_radius && r <= section.inner_tyre_radius
         })
         .collect();
     // Elements with a node in the web: their nodal stresses are all that is needed.
-    let mut in_web = vec![false; model.mesh.nodes.len()];
+    let mut in_web = vec![false; model.mesh().nodes.len()];
     for &i in &web {
         in_web[i] = true;
     }
-    let elements: Vec<usize> = (0..model.mesh.elements.len())
-        .filter(|&e| model.mesh.elements[e].iter().any(|&i| in_web[i]))
+    let elements: Vec<usize> = (0..model.mesh().elements.len())
+        .filter(|&e| model.mesh().elements[e].iter().any(|&i| in_web[i]))
         .collect();
     // stress[case][harmonic][web node]
     let mut stress: Vec<Vec<Vec<[f64; 6]>>> = vec![Vec::new(); cases];
@@ -475,7 +483,7 @@ pub fn fatigue_check(
             .iter()
             .map(|tensor| (direction.transpose() * tensor * direction)[(0, 0)])
             .fold(f64::INFINITY, f64::min);
-        let [z, r] = model.mesh.nodes[node];
+        let [z, r] = model.mesh().nodes[node];
         nodes.push(NodeRange {
             node,
             point: (z, r),
@@ -549,7 +557,7 @@ mod tests {
             max_element_size: h,
             ..ModalOptions::default()
         };
-        WheelModel::new(&section, &crate::axisymmetric::Material::steel(), &options).unwrap()
+        WheelModel::new(&section, &crate::fe::material::Material::steel(), &options).unwrap()
     }
 
     /// Item 4: a thick-walled cylinder with free ends under internal pressure against
@@ -602,18 +610,18 @@ mod tests {
         // Symmetry plane z = 0: no axial motion (and no spin) there.
         let model = WheelModel::with_constraints(
             &section,
-            &crate::axisymmetric::Material::steel(),
+            &crate::fe::material::Material::steel(),
             &options,
             |[z, _]| [false, z.abs() < 1e-12, z.abs() < 1e-12],
         )
         .unwrap();
         // Pressure on r = a: f_i = 2 pi a p integral of N_i dz over the inner face.
-        let mut f = vec![0.0; 3 * model.mesh.nodes.len()];
-        for edge in model.mesh.boundary_edges() {
-            let [za, zm, zb] = edge.map(|i| model.mesh.nodes[i][0]);
+        let mut f = vec![0.0; 3 * model.mesh().nodes.len()];
+        for edge in model.mesh().boundary_edges() {
+            let [za, zm, zb] = edge.map(|i| model.mesh().nodes[i][0]);
             let on_bore = edge
                 .iter()
-                .all(|&i| (model.mesh.nodes[i][1] - a).abs() < 1e-12);
+                .all(|&i| (model.mesh().nodes[i][1] - a).abs() < 1e-12);
             if on_bore {
                 let l = (zb - za).abs();
                 assert!((zm - 0.5 * (za + zb)).abs() < 1e-12);
@@ -630,7 +638,7 @@ mod tests {
             p * a * a * b * b / (b * b - a * a),
         );
         let mut worst: f64 = 0.0;
-        for (node, s) in model.mesh.nodes.iter().zip(&stress) {
+        for (node, s) in model.mesh().nodes.iter().zip(&stress) {
             let r = node[1];
             let exact = [big_a - big_b / (r * r), 0.0, big_a + big_b / (r * r), 0.0];
             for k in 0..4 {
@@ -652,8 +660,8 @@ mod tests {
         let model = reference_model(0.014);
         let config = FatigueConfig::default();
         let mut factors = model.no_factorizations();
-        let clamped: Vec<usize> = (0..model.free.len())
-            .filter(|&d| model.free[d].is_none())
+        let clamped: Vec<usize> = (0..3 * model.mesh().nodes.len())
+            .filter(|&d| model.is_held(d))
             .collect();
         for (harmonic, case) in [(1u32, 0usize), (0, 1), (1, 2)] {
             let loads = LoadCases::new(&model, &config).unwrap().vectors(harmonic);
@@ -664,7 +672,7 @@ mod tests {
             let f = &loads[case];
             // Free dofs are in equilibrium: K u = f there.
             let residual: f64 = (0..f.len())
-                .filter(|&d| model.free[d].is_some())
+                .filter(|&d| !model.is_held(d))
                 .map(|d| (ku[d] - f[d]).powi(2))
                 .sum::<f64>()
                 .sqrt();

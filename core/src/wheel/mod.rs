@@ -3,7 +3,6 @@
 
 pub mod fatigue;
 pub mod modal;
-pub mod problem;
 pub mod receptance;
 pub mod section;
 

@@ -22,6 +22,7 @@
 //!   `x4 = -0.01 m` is the straight (radial) web the thesis's optimal designs approach
 //!   (4.4.1) and other values give an S-shaped web; the whole domain of Table 3.2 builds.
 
+use crate::field::FieldError;
 use crate::geometry::{Outline, OutlineError};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -275,8 +276,9 @@ pub enum WheelError {
 }
 
 impl WheelTemplate {
-    /// Checks that the fixed dimensions are physically possible; errors name the field.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks that the fixed dimensions are physically possible; errors name the field
+    /// within the `wheel` table.
+    pub fn validate(&self) -> Result<(), FieldError> {
         let positive = [
             ("tyre_width", self.tyre_width),
             ("rim_depth", self.rim_depth),
@@ -296,8 +298,9 @@ impl WheelTemplate {
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
-                return Err(format!(
-                    "wheel.{field} = {value}: must be a finite length > 0"
+                return Err(FieldError::new(
+                    field,
+                    format!("must be a finite length > 0, got {value}"),
                 ));
             }
         }
@@ -316,44 +319,63 @@ impl WheelTemplate {
         ];
         for (field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
-                return Err(format!("wheel.{field} = {value}: must be finite and >= 0"));
+                return Err(FieldError::new(
+                    field,
+                    format!("must be finite and >= 0, got {value}"),
+                ));
             }
         }
         if !(self.flange_top_width < self.flange_root_z
             && self.flange_root_z < self.rolling_circle_z
             && self.rolling_circle_z < self.tyre_width)
         {
-            return Err(format!(
-                "wheel.flange_top_width ({}) < wheel.flange_root_z ({}) < wheel.rolling_circle_z ({}) < wheel.tyre_width ({}) must hold",
-                self.flange_top_width, self.flange_root_z, self.rolling_circle_z, self.tyre_width
+            return Err(FieldError::new(
+                "flange_root_z",
+                format!(
+                    "flange_top_width ({}) < flange_root_z ({}) < rolling_circle_z ({}) < tyre_width ({}) must hold",
+                    self.flange_top_width,
+                    self.flange_root_z,
+                    self.rolling_circle_z,
+                    self.tyre_width
+                ),
             ));
         }
         if self.web_rim_shift.abs() >= 0.5 * self.tyre_width {
-            return Err(format!(
-                "wheel.web_rim_shift = {}: must be within half the tyre width ({})",
-                self.web_rim_shift,
-                0.5 * self.tyre_width
+            return Err(FieldError::new(
+                "web_rim_shift",
+                format!(
+                    "must be within half the tyre width ({}), got {}",
+                    0.5 * self.tyre_width,
+                    self.web_rim_shift
+                ),
             ));
         }
         if self.bore_radius >= self.hub_outer_radius {
-            return Err(format!(
-                "wheel.bore_radius ({}) must be below wheel.hub_outer_radius ({})",
-                self.bore_radius, self.hub_outer_radius
+            return Err(FieldError::new(
+                "bore_radius",
+                format!(
+                    "must be below hub_outer_radius ({}), got {}",
+                    self.hub_outer_radius, self.bore_radius
+                ),
             ));
         }
         if !(self.bore_radius < self.first_ring_radius
             && self.first_ring_radius < self.hub_outer_radius)
         {
-            return Err(format!(
-                "wheel.first_ring_radius = {}: must lie on the hub face, between the bore ({}) and the hub's outer radius ({})",
-                self.first_ring_radius, self.bore_radius, self.hub_outer_radius
+            return Err(FieldError::new(
+                "first_ring_radius",
+                format!(
+                    "must lie on the hub face, between the bore ({}) and the hub's outer radius ({}), got {}",
+                    self.bore_radius, self.hub_outer_radius, self.first_ring_radius
+                ),
             ));
         }
         let mut previous = 0.0;
         for (i, &f) in self.ring_fractions.iter().enumerate() {
             if !(f.is_finite() && f > previous && f < 1.0) {
-                return Err(format!(
-                    "wheel.ring_fractions[{i}] = {f}: must increase strictly within (0, 1)"
+                return Err(FieldError::new(
+                    format!("ring_fractions[{i}]"),
+                    format!("must increase strictly within (0, 1), got {f}"),
                 ));
             }
             previous = f;
@@ -363,7 +385,8 @@ impl WheelTemplate {
 
     /// The cross-section of a design, or the reason it cannot be built.
     pub fn build(&self, genes: &WheelGenes) -> Result<WheelSection, WheelError> {
-        self.validate().map_err(WheelError::Unbuildable)?;
+        self.validate()
+            .map_err(|e| WheelError::Unbuildable(e.within("wheel").to_string()))?;
         for (gene, value) in [
             ("x1", genes.wheel_radius),
             ("x2", genes.fillet_radius),

@@ -19,53 +19,21 @@
 //! decouple. Node coordinates follow the outline convention: `[axial z, radial r]`.
 //! Degrees of freedom are numbered `3 node + {0: U_r, 1: U_theta, 2: U_z}`.
 
-use crate::mesh::Mesh;
+use crate::fe::element::MAX_NODES;
+use crate::fe::material::Material;
+use crate::fe::mesh::Mesh;
 use std::f64::consts::PI;
-
-/// Isotropic linear-elastic material.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Material {
-    pub youngs_modulus: f64,
-    pub poisson_ratio: f64,
-    pub density: f64,
-}
-
-impl Material {
-    /// The thesis's steel: E = 2.1e11 Pa, nu = 0.3, rho = 7850 kg/m^3 (4.2).
-    pub fn steel() -> Self {
-        Self {
-            youngs_modulus: 2.1e11,
-            poisson_ratio: 0.3,
-            density: 7850.0,
-        }
-    }
-
-    /// Elasticity matrix for (e_r, e_z, e_t, g_rz, g_rt, g_zt).
-    pub fn elasticity(&self) -> [[f64; 6]; 6] {
-        let (e, nu) = (self.youngs_modulus, self.poisson_ratio);
-        let lambda = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
-        let mu = e / (2.0 * (1.0 + nu));
-        let mut d = [[0.0; 6]; 6];
-        for (i, row) in d.iter_mut().enumerate() {
-            if i < 3 {
-                row[..3].fill(lambda);
-                row[i] = lambda + 2.0 * mu;
-            } else {
-                row[i] = mu;
-            }
-        }
-        d
-    }
-}
 
 /// Circumferential integral of cos^2 (or sin^2) for harmonic n.
 pub fn circumferential_factor(harmonic: u32) -> f64 {
     if harmonic == 0 { 2.0 * PI } else { PI }
 }
 
-/// Largest number of element dofs (8-node quadrilateral, three components per node).
-pub const MAX_ELEMENT_DOFS: usize = 24;
+/// Displacement components per node: U_r, U_theta, U_z.
+pub const NODE_DOFS: usize = 3;
+
+/// Largest number of element dofs (the largest element, three components per node).
+pub const MAX_ELEMENT_DOFS: usize = NODE_DOFS * MAX_NODES;
 
 /// A square element matrix of `dofs` rows, row-major in the first `dofs * dofs` entries.
 pub type ElementMatrix = [f64; MAX_ELEMENT_DOFS * MAX_ELEMENT_DOFS];
@@ -143,7 +111,7 @@ pub fn element_parts(mesh: &Mesh, e: usize, material: &Material) -> ElementParts
     let nodes = kind.nodes();
     let dofs = 3 * nodes;
     // Integrals of products, [a * nodes + c].
-    const PAIRS: usize = 64;
+    const PAIRS: usize = MAX_NODES * MAX_NODES;
     let mut dr_dr = [0.0; PAIRS];
     let mut dz_dz = [0.0; PAIRS];
     let mut n_n = [0.0; PAIRS];
@@ -157,7 +125,7 @@ pub fn element_parts(mesh: &Mesh, e: usize, material: &Material) -> ElementParts
         let (shape, dz, dr) = (mapped.shape, mapped.d_first, mapped.d_second);
         let r = mapped.point[1];
         let w = weight * mapped.jacobian.abs() * r;
-        let over_r: [f64; 8] = std::array::from_fn(|a| shape[a] / r);
+        let over_r: [f64; MAX_NODES] = std::array::from_fn(|a| shape[a] / r);
         for a in 0..nodes {
             let (wdr, wdz, wn, wshape) = (w * dr[a], w * dz[a], w * over_r[a], w * shape[a]);
             for c in 0..nodes {
@@ -172,9 +140,7 @@ pub fn element_parts(mesh: &Mesh, e: usize, material: &Material) -> ElementParts
             }
         }
     }
-    let (young, nu) = (material.youngs_modulus, material.poisson_ratio);
-    let lambda = young * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
-    let mu = young / (2.0 * (1.0 + nu));
+    let (lambda, mu) = material.lame();
     let l = lambda + 2.0 * mu;
     let mut parts = ElementParts::zeros(dofs);
     for a in 0..nodes {
@@ -291,8 +257,9 @@ pub fn dense_frequencies(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fe::element::MappedPoint;
     use crate::geometry::Outline;
-    use crate::mesh::{ElementShape, MappedPoint, MeshOptions, mesh_outline};
+    use crate::mesh::{ElementShape, MeshOptions, mesh_outline};
 
     /// Strain-displacement matrices at a mapped point of an element with `nodes` nodes:
     /// B = B0 + n B1 gives the strains (e_r, e_z, e_t, g_rz, g_rt, g_zt) of harmonic n from

@@ -17,30 +17,16 @@
 //! process by track configuration).
 
 use crate::acoustics::roughness::RoughnessSpectrum;
-use crate::acoustics::track_noise::{Air, track_radiation};
-use crate::acoustics::wheel_noise::{RollingConfig, RollingSetup, WheelNoise, wheel_noise};
-use crate::axisymmetric::Material;
-use crate::evaluation::{Evaluator, Outcome};
-use crate::track::table::TrackError;
-use crate::track::{TimoshenkoTrack, TrackConfig, TrackModel, track_table};
-use crate::wheel::fatigue::{FatigueConfig, fatigue_check};
-use crate::wheel::modal::{
-    Factorizations, ModalError, ModalOptions, ModalSolution, Mode, WheelModel,
-};
+use crate::acoustics::wheel_noise::{RollingConfig, RollingSetup, WheelNoise};
+use crate::evaluation::{Evaluator, Objectives, Outcome};
+use crate::fe::material::Material;
+use crate::field::FieldError;
+use crate::pipeline::analysis::{ModalAnalysis, WheelAnalysis};
+use crate::track::{TimoshenkoTrack, TrackConfig, TrackModel};
+use crate::wheel::fatigue::FatigueConfig;
+use crate::wheel::modal::{ModalOptions, Mode, ModeSelection};
 use crate::wheel::section::{WheelError, WheelGenes, WheelSection, WheelTemplate};
 use serde::{Deserialize, Serialize};
-
-/// Objective names of [`WheelSectionEvaluator`], in order.
-pub const WHEEL_OBJECTIVES: [&str; 8] = [
-    "obj_nf",
-    "law_dba",
-    "mean_frequency_hz",
-    "mass_kg",
-    "fatigue_margin",
-    "lat_dba",
-    "lar_dba",
-    "lasl_dba",
-];
 
 /// Parameters of the wheel section problem (all optional in a run config).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -84,45 +70,23 @@ impl WheelProblemConfig {
         (0..n).map(|i| first + i as f64 * step).collect()
     }
 
-    /// Checks ranges; errors are `(field, message)` with the field as a config path.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        self.wheel
-            .validate()
-            .map_err(|m| ("problem.wheel_section.wheel".to_string(), m))?;
-        self.modal
-            .validate()
-            .map_err(|m| ("problem.wheel_section.modal".to_string(), m))?;
-        self.fatigue
-            .validate()
-            .map_err(|m| ("problem.wheel_section.fatigue".to_string(), m))?;
-        if let Some(m) = &self.material {
-            let ok = m.youngs_modulus.is_finite()
-                && m.youngs_modulus > 0.0
-                && m.density.is_finite()
-                && m.density > 0.0
-                && m.poisson_ratio.is_finite()
-                && (-0.99..0.499).contains(&m.poisson_ratio);
-            if !ok {
-                return Err((
-                    "problem.wheel_section.material".to_string(),
-                    "youngs_modulus and density must be finite and > 0, poisson_ratio in [-0.99, 0.499)".to_string(),
-                ));
-            }
+    /// Checks ranges; errors name the field as a path within the problem's table
+    /// (`modal.max_element_size`, `track.rail.density`).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        self.wheel.validate().map_err(|e| e.within("wheel"))?;
+        self.modal.validate().map_err(|e| e.within("modal"))?;
+        self.fatigue.validate().map_err(|e| e.within("fatigue"))?;
+        if let Some(material) = &self.material {
+            material.validate().map_err(|e| e.within("material"))?;
         }
-        self.track
-            .validate()
-            .map_err(|e| (format!("problem.wheel_section.{}", e.field), e.message))?;
-        self.rolling
-            .validate()
-            .map_err(|m| ("problem.wheel_section.rolling".to_string(), m))?;
+        self.track.validate()?;
+        self.rolling.validate().map_err(|e| e.within("rolling"))?;
         for (field, spectrum) in [
             ("wheel_roughness", &self.wheel_roughness),
             ("rail_roughness", &self.rail_roughness),
         ] {
             if let Some(spectrum) = spectrum {
-                spectrum
-                    .validate()
-                    .map_err(|m| (format!("problem.wheel_section.{field}"), m))?;
+                spectrum.validate().map_err(|e| e.within(field))?;
             }
         }
         let [first, last, step] = self.frequency_grid;
@@ -132,87 +96,69 @@ impl WheelProblemConfig {
             && step > 0.0
             && (last - first) / step <= 1e5)
         {
-            return Err((
-                "problem.wheel_section.frequency_grid".to_string(),
+            return Err(FieldError::new(
+                "frequency_grid",
                 format!(
                     "[{first}, {last}, {step}]: need 0 < first <= last, step > 0, at most 1e5 lines"
                 ),
             ));
         }
-        self.track
-            .validate()
-            .map_err(|e| (format!("problem.wheel_section.{}", e.field), e.message))?;
         // The beam's validity limit matters for the Timoshenko track only.
         if self.track.model == TrackModel::Timoshenko {
-            TimoshenkoTrack::new(&self.track)
-                .map_err(|e| (format!("problem.wheel_section.{}", e.field), e.message))?
+            TimoshenkoTrack::new(&self.track)?
                 .check_frequency(last)
-                .map_err(|e| {
-                    (
-                        "problem.wheel_section.frequency_grid".to_string(),
-                        e.to_string(),
-                    )
-                })?;
+                .map_err(|e| FieldError::new("frequency_grid", e.to_string()))?;
         }
         Ok(())
     }
 }
 
+/// The objectives of a feasible wheel design, named where they are produced.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WheelObjectives {
+    pub obj_nf: f64,
+    pub law_dba: f64,
+    pub mean_frequency_hz: f64,
+    pub mass_kg: f64,
+    pub fatigue_margin: f64,
+    pub lat_dba: f64,
+    pub lar_dba: f64,
+    pub lasl_dba: f64,
+}
+
+impl Objectives for WheelObjectives {
+    fn named(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("obj_nf", self.obj_nf),
+            ("law_dba", self.law_dba),
+            ("mean_frequency_hz", self.mean_frequency_hz),
+            ("mass_kg", self.mass_kg),
+            ("fatigue_margin", self.fatigue_margin),
+            ("lat_dba", self.lat_dba),
+            ("lar_dba", self.lar_dba),
+            ("lasl_dba", self.lasl_dba),
+        ]
+    }
+}
+
 /// Evaluates genomes `[x1, x2, x3, x4]`.
 pub struct WheelSectionEvaluator {
-    config: WheelProblemConfig,
-    material: Material,
+    analysis: WheelAnalysis,
     rolling: RollingSetup,
 }
 
 impl WheelSectionEvaluator {
-    /// Builds the candidate-independent parts (track table, roughness lines); the config
-    /// must have been validated.
-    pub fn new(config: WheelProblemConfig) -> Result<Self, (String, String)> {
-        config.validate()?;
-        let material = config.material.unwrap_or_else(Material::steel);
-        let grid = config.grid();
-        let blame = |e: TrackError| {
-            let field = match e {
-                TrackError::Validity(_) => "problem.wheel_section.frequency_grid".to_string(),
-                _ => format!("problem.wheel_section.{}", e.field()),
-            };
-            (field, e.to_string())
-        };
-        let track = track_table(&config.track, &grid).map_err(blame)?;
-        let air = Air {
-            density: config.rolling.air_density,
-            sound_speed: config.rolling.sound_speed,
-        };
-        let radiation = track_radiation(&config.track, air, &grid).map_err(blame)?;
-        let wheel = config
-            .wheel_roughness
-            .clone()
-            .unwrap_or_else(RoughnessSpectrum::cnossos_cast_iron_wheel);
-        let rail = config
-            .rail_roughness
-            .clone()
-            .unwrap_or_else(RoughnessSpectrum::iso3095_rail_limit);
-        let rolling = RollingSetup::new(
-            config.rolling.clone(),
-            track,
-            radiation,
-            config.track.rail.head_transverse_radius,
-            &wheel,
-            &rail,
-            &material,
-        );
-        Ok(Self {
-            config,
-            material,
-            rolling,
-        })
+    /// Builds the candidate-independent parts (track table, radiation forms, roughness
+    /// lines); errors name the field within the problem's table.
+    pub fn new(config: WheelProblemConfig) -> Result<Self, FieldError> {
+        let analysis = WheelAnalysis::new(config)?;
+        let rolling = analysis.rolling_setup(&analysis.config().grid())?;
+        Ok(Self { analysis, rolling })
     }
 }
 
-/// A design through its modal analysis: the section, the model, the modes and the
-/// factorizations (for the static load cases).
-type Analysed = (WheelSection, WheelModel, ModalSolution, Factorizations);
+/// A design through its modal analysis, or the outcome that ends its evaluation.
+type Analysed = (WheelSection, ModalAnalysis);
 
 impl WheelSectionEvaluator {
     /// Section and modal analysis of a genome, or the outcome that ends its evaluation
@@ -221,7 +167,7 @@ impl WheelSectionEvaluator {
         let genes = WheelGenes::from_genome(genome).map_err(|e| Outcome::Error {
             message: e.to_string(),
         })?;
-        let section = match self.config.wheel.build(&genes) {
+        let section = match self.analysis.section(&genes) {
             Ok(section) => section,
             Err(e @ (WheelError::Unbuildable(_) | WheelError::NotFinite { .. })) => {
                 // No graded margin exists for geometry: -1 marks "not a wheel".
@@ -237,13 +183,13 @@ impl WheelSectionEvaluator {
                 });
             }
         };
-        let failed = |e: ModalError| Outcome::Error {
-            message: format!("modal analysis: {e}"),
-        };
-        let model =
-            WheelModel::new(&section, &self.material, &self.config.modal).map_err(failed)?;
-        let (solution, factors) = model.solve_keeping_factors().map_err(failed)?;
-        Ok((section, model, solution, factors))
+        let analysed = self
+            .analysis
+            .modal_analysis(&section)
+            .map_err(|e| Outcome::Error {
+                message: format!("modal analysis: {e}"),
+            })?;
+        Ok((section, analysed))
     }
 
     /// The wheel's modes and sound power spectrum of a genome (for reports), without the
@@ -252,27 +198,34 @@ impl WheelSectionEvaluator {
         &self,
         genome: &[f64],
     ) -> Result<(WheelSection, Vec<Mode>, WheelNoise), String> {
-        let (section, _, solution, _) =
-            self.modal_analysis(genome)
-                .map_err(|outcome| match outcome {
-                    Outcome::Infeasible { reason, .. } => reason,
-                    Outcome::Error { message } => message,
-                    Outcome::Feasible { .. } => "feasible".into(),
-                })?;
-        let noise = wheel_noise(&self.rolling, &section, &solution.modes);
-        Ok((section, solution.modes, noise))
+        let (section, analysed) = self
+            .modal_analysis(genome)
+            .map_err(|outcome| match outcome {
+                Outcome::Infeasible { reason, .. } => reason,
+                Outcome::Error { message } => message,
+                Outcome::Feasible { .. } => "feasible".into(),
+            })?;
+        let modes = analysed.solution.modes;
+        let noise = self.analysis.noise(&self.rolling, &section, &modes);
+        Ok((section, modes, noise))
     }
 }
 
 impl Evaluator for WheelSectionEvaluator {
     fn evaluate(&self, genome: &[f64]) -> Outcome {
-        let (section, model, solution, mut factors) = match self.modal_analysis(genome) {
+        let (section, analysed) = match self.modal_analysis(genome) {
             Ok(analysed) => analysed,
             Err(outcome) => return outcome,
         };
-        let mass = self.material.density * section.volume();
+        let ModalAnalysis {
+            model,
+            solution,
+            mut factors,
+        } = analysed;
+        let mass = self.analysis.mass(&section);
+        let config = self.analysis.config();
         // The death penalty (3.4), on the modal analysis's factorizations.
-        let fatigue = match fatigue_check(&model, &mut factors, &self.config.fatigue) {
+        let fatigue = match self.analysis.fatigue(&model, &mut factors) {
             Ok(fatigue) => fatigue,
             Err(e) => {
                 return Outcome::Error {
@@ -288,7 +241,7 @@ impl Evaluator for WheelSectionEvaluator {
                     fatigue.max_range / 1e6,
                     c.point.0,
                     c.point.1,
-                    self.config.fatigue.cases[c.case].name,
+                    config.fatigue.cases[c.case].name,
                     fatigue.permissible_range / 1e6
                 ),
                 margin: fatigue.margin - 1.0,
@@ -299,9 +252,9 @@ impl Evaluator for WheelSectionEvaluator {
             };
         }
         // Mean over the N_m modes counted as in 3D (pairs twice), truncated to N_m.
-        let wanted = match self.config.modal.modes {
-            crate::wheel::modal::ModeSelection::Lowest { count } => count,
-            crate::wheel::modal::ModeSelection::Below { .. } => usize::MAX,
+        let wanted = match config.modal.modes {
+            ModeSelection::Lowest { count } => count,
+            ModeSelection::Below { .. } => usize::MAX,
         };
         let mut frequencies = Vec::new();
         for mode in &solution.modes {
@@ -317,41 +270,40 @@ impl Evaluator for WheelSectionEvaluator {
             };
         }
         let mean = frequencies.iter().sum::<f64>() / frequencies.len() as f64;
-        let noise = wheel_noise(&self.rolling, &section, &solution.modes);
+        let noise = self
+            .analysis
+            .noise(&self.rolling, &section, &solution.modes);
         if !noise.law.is_finite() {
             return Outcome::Error {
                 message: format!("the wheel's sound power is not finite ({})", noise.law),
             };
         }
-        Outcome::Feasible {
-            objectives: vec![
-                1.0 / mean,
-                noise.law,
-                mean,
-                mass,
-                fatigue.margin,
-                noise.lat,
-                noise.lar,
-                noise.lasl,
-            ],
-            diagnostics: vec![
-                ("modes".into(), frequencies.len() as f64),
-                ("first_frequency_hz".into(), frequencies[0]),
-                ("stress_range_mpa".into(), fatigue.max_range / 1e6),
-                ("critical_z_m".into(), fatigue.critical.point.0),
-                ("critical_r_m".into(), fatigue.critical.point.1),
-            ],
-        }
+        let objectives = WheelObjectives {
+            obj_nf: 1.0 / mean,
+            law_dba: noise.law,
+            mean_frequency_hz: mean,
+            mass_kg: mass,
+            fatigue_margin: fatigue.margin,
+            lat_dba: noise.lat,
+            lar_dba: noise.lar,
+            lasl_dba: noise.lasl,
+        };
+        objectives.feasible(vec![
+            ("modes".into(), frequencies.len() as f64),
+            ("first_frequency_hz".into(), frequencies[0]),
+            ("stress_range_mpa".into(), fatigue.max_range / 1e6),
+            ("critical_z_m".into(), fatigue.critical.point.0),
+            ("critical_r_m".into(), fatigue.critical.point.1),
+        ])
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::wheel::modal::ModeSelection;
 
-    fn coarse() -> WheelSectionEvaluator {
-        WheelSectionEvaluator::new(WheelProblemConfig {
+    fn coarse_config() -> WheelProblemConfig {
+        WheelProblemConfig {
             modal: ModalOptions {
                 max_element_size: 0.014,
                 max_harmonic: 8,
@@ -359,8 +311,11 @@ mod tests {
                 ..ModalOptions::default()
             },
             ..WheelProblemConfig::default()
-        })
-        .unwrap()
+        }
+    }
+
+    fn coarse() -> WheelSectionEvaluator {
+        WheelSectionEvaluator::new(coarse_config()).unwrap()
     }
 
     #[test]
@@ -416,8 +371,9 @@ mod tests {
 
     #[test]
     fn a_wheel_over_the_permissible_range_is_infeasible() {
-        let mut evaluator = coarse();
-        evaluator.config.fatigue.permissible_range = 200e6;
+        let mut config = coarse_config();
+        config.fatigue.permissible_range = 200e6;
+        let evaluator = WheelSectionEvaluator::new(config).unwrap();
         match evaluator.evaluate(&WheelGenes::REFERENCE.to_genome()) {
             Outcome::Infeasible { reason, margin, .. } => {
                 assert!(reason.starts_with("EN 13979-1"), "{reason}");
