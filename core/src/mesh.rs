@@ -21,6 +21,7 @@
 use crate::fe::element::Element;
 use crate::fe::mesh::polygon_area;
 pub use crate::fe::mesh::{Mesh, MeshQuality};
+use crate::field::FieldError;
 use crate::geometry::{Circle, Outline};
 use serde::{Deserialize, Serialize};
 use spade::{
@@ -70,12 +71,8 @@ impl Default for MeshOptions {
 /// Why a mesh could not be made or is unfit.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MeshError {
-    #[error("mesh option {field} = {value}: {message}")]
-    Option {
-        field: &'static str,
-        value: f64,
-        message: &'static str,
-    },
+    #[error("mesh option {0}")]
+    Option(FieldError),
     #[error("the triangulation failed: {0}")]
     Triangulation(String),
     #[error("the refinement did not finish within {0} added vertices; increase the element size")]
@@ -140,29 +137,29 @@ fn clear_of_boundary(p: (f64, f64), points: &[(f64, f64)], distance: f64) -> boo
 pub fn mesh_outline(outline: &Outline, options: &MeshOptions) -> Result<Mesh, MeshError> {
     let h = options.max_element_size;
     if !(h.is_finite() && h > 0.0) {
-        return Err(MeshError::Option {
-            field: "max_element_size",
-            value: h,
-            message: "must be a finite length > 0",
-        });
+        return Err(MeshError::Option(FieldError::new(
+            "max_element_size",
+            format!("must be a finite length > 0, got {h}"),
+        )));
     }
     if !(options.min_angle_deg.is_finite() && (0.0..=30.0).contains(&options.min_angle_deg)) {
-        return Err(MeshError::Option {
-            field: "min_angle_deg",
-            value: options.min_angle_deg,
-            message: "must lie between 0 and 30 degrees",
-        });
+        return Err(MeshError::Option(FieldError::new(
+            "min_angle_deg",
+            format!(
+                "must lie between 0 and 30 degrees, got {}",
+                options.min_angle_deg
+            ),
+        )));
     }
     let (points, circles) = outline.discretise(h, ARC_PIECE_ANGLE_DEG.to_radians(), true);
     let props = outline.properties();
     let budget =
         ((props.area / (0.25 * 3f64.sqrt() * h * h)) * 8.0) as usize + 10 * points.len() + 1000;
     if budget > 5_000_000 {
-        return Err(MeshError::Option {
-            field: "max_element_size",
-            value: h,
-            message: "gives more than a few million elements for this outline",
-        });
+        return Err(MeshError::Option(FieldError::new(
+            "max_element_size",
+            format!("{h} gives more than a few million elements for this outline"),
+        )));
     }
     if options.shape == ElementShape::Quadrilateral {
         return mesh_quadrilaterals(outline, options, &points, budget);

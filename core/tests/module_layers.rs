@@ -72,7 +72,10 @@ fn every_module_uses_only_the_layers_below_it() {
             }
         }
     }
-    assert!(checked > 50, "only {checked} paths found: the scan is broken");
+    assert!(
+        checked > 50,
+        "only {checked} paths found: the scan is broken"
+    );
     assert!(violations.is_empty(), "{violations:#?}");
 }
 
