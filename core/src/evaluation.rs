@@ -46,6 +46,28 @@ impl Outcome {
     }
 }
 
+/// What one evaluation may use, set by whoever runs it (a worker's resources), not by the
+/// problem: a design beyond it is an error outcome with the reason.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EvaluationLimits {
+    /// Most finite elements of one analysis' mesh (estimated before meshing); at
+    /// 12 259 elements one wheel modal analysis peaks at 1.57 GB.
+    pub max_mesh_elements: usize,
+}
+
+impl EvaluationLimits {
+    /// Allowed range of `max_mesh_elements`.
+    pub const MESH_ELEMENTS: std::ops::RangeInclusive<usize> = 100..=10_000_000;
+}
+
+impl Default for EvaluationLimits {
+    fn default() -> Self {
+        Self {
+            max_mesh_elements: 15_000,
+        }
+    }
+}
+
 /// A problem ready to evaluate designs. Built once per evaluation config (the place for
 /// expensive candidate-independent work) and shared by all evaluations on a worker.
 pub trait Evaluator: Send + Sync {

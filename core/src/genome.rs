@@ -116,6 +116,16 @@ impl GenomeSchema {
                     format!("must be a finite number, got {}", gene.upper),
                 ));
             }
+            if !(gene.upper - gene.lower).is_finite() {
+                return Err(err(
+                    i,
+                    "upper",
+                    format!(
+                        "the range upper - lower must be a finite number, got [{:?}, {:?}] (mutation steps scale with it)",
+                        gene.lower, gene.upper
+                    ),
+                ));
+            }
             if gene.lower > gene.upper {
                 return Err(err(
                     i,
@@ -282,6 +292,10 @@ mod tests {
     fn inverted_bounds_name_the_field() {
         let err = GenomeSchema::new(vec![gene("a", 0.0, 1.0), gene("b", 2.0, 1.0)]).unwrap_err();
         assert_eq!(err.field, "genes[1].upper");
+        let huge = GenomeSchema {
+            genes: vec![gene("x", -1.7e308, 1.7e308)],
+        };
+        assert_eq!(huge.validate().unwrap_err().field, "genes[0].upper");
         assert!(err.message.contains("inverted"));
     }
 

@@ -32,7 +32,7 @@ pub mod problem;
 pub mod track;
 pub mod wheel;
 
-pub use evaluation::{Evaluator, Objectives, Outcome};
+pub use evaluation::{EvaluationLimits, Evaluator, Objectives, Outcome};
 pub use field::FieldError;
 pub use genome::{GeneSpec, GenomeSchema};
 pub use problem::{EvaluationConfig, Problem};

@@ -68,6 +68,21 @@ impl Default for MeshOptions {
     }
 }
 
+/// Elements a mesh of a section of `area` [m^2] and `perimeter` [m] in elements of at most
+/// `h` [m] is expected to have, a slight overestimate (by 2-20 %): an interior term and a
+/// boundary layer, `A / (c h^2) + k P / h`, fitted to the reference wheel's meshes at
+/// h = 3-20 mm (quadrilaterals: c = 1.05, k = 1.64; triangles: c = 0.38, k = 1.90) and
+/// rounded up.
+pub fn estimated_elements(area: f64, perimeter: f64, h: f64, shape: ElementShape) -> usize {
+    let (interior, boundary) = match shape {
+        ElementShape::Quadrilateral => (0.95, 2.2),
+        ElementShape::Triangle => (0.35, 2.5),
+    };
+    (area / (interior * h * h) + boundary * perimeter / h)
+        .ceil()
+        .min(1e15) as usize
+}
+
 /// Why a mesh could not be made or is unfit.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MeshError {

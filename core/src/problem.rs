@@ -6,7 +6,7 @@ use crate::analytic::{
     ConstrainedHimmelblau, ConstrainedRastrigin, HimmelblauConfig, HimmelblauObjectives,
     RastriginConfig, RastriginObjectives,
 };
-use crate::evaluation::{Evaluator, Objectives};
+use crate::evaluation::{EvaluationLimits, Evaluator, Objectives};
 use crate::field::FieldError;
 use crate::genome::GenomeSchema;
 use crate::pipeline::wheel_section::{WheelObjectives, WheelProblemConfig, WheelSectionEvaluator};
@@ -35,6 +35,15 @@ pub struct EvaluationConfig {
 }
 
 impl EvaluationConfig {
+    /// The most mesh elements an evaluation of a design within the bounds is expected to
+    /// need (0 for problems without a mesh).
+    pub fn largest_mesh_estimate(&self) -> usize {
+        match &self.problem {
+            Problem::WheelSection(c) => c.largest_mesh_estimate(&self.genes),
+            _ => 0,
+        }
+    }
+
     /// Names of the objective values a feasible outcome carries, in order; a run minimises
     /// one of them and records all.
     pub fn objective_names(&self) -> Vec<String> {
@@ -96,8 +105,17 @@ impl EvaluationConfig {
         Ok(())
     }
 
-    /// Builds the evaluator: the place where candidate-independent work is done once.
+    /// Builds the evaluator with the default limits.
     pub fn build_evaluator(&self) -> Result<Box<dyn Evaluator>, FieldError> {
+        self.build_evaluator_with(EvaluationLimits::default())
+    }
+
+    /// Builds the evaluator: the place where candidate-independent work is done once.
+    /// `limits` bound what one evaluation may use (a design beyond them is an error).
+    pub fn build_evaluator_with(
+        &self,
+        limits: EvaluationLimits,
+    ) -> Result<Box<dyn Evaluator>, FieldError> {
         self.validate()?;
         Ok(match &self.problem {
             Problem::ConstrainedRastrigin(c) => {
@@ -107,7 +125,7 @@ impl EvaluationConfig {
                 Box::new(ConstrainedHimmelblau::new(self.genes.clone(), c.clone()))
             }
             Problem::WheelSection(c) => Box::new(
-                WheelSectionEvaluator::new(c.as_ref().clone())
+                WheelSectionEvaluator::new(c.as_ref().clone(), limits)
                     .map_err(|e| e.within(WHEEL_SECTION))?,
             ),
         })

@@ -5,7 +5,7 @@
 use crate::ga::{GaSettings, default_elite_count};
 use quietwheel_core::FieldError;
 use quietwheel_core::{EvaluationConfig, GeneSpec, GenomeSchema, Problem};
-use quietwheel_protocol::messages::is_valid_id;
+use quietwheel_protocol::messages::{MAX_GENES, is_valid_id};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -16,7 +16,7 @@ pub const DEFAULT_CONFIG: &str = include_str!("../../configs/default.toml");
 /// A config problem, with the field it concerns.
 #[derive(Debug, Error)]
 pub enum ConfigError {
-    #[error("{0}")]
+    #[error(transparent)]
     Field(#[from] FieldError),
     #[error("{path}: {message}")]
     Parse { path: String, message: String },
@@ -121,9 +121,21 @@ pub struct DispatchSection {
     /// Seconds a job may stay with one worker before it is given to another.
     #[serde(default = "default_job_timeout")]
     pub job_timeout_s: f64,
-    /// Assignments of one job (lost workers, deadlines) before it is recorded as an error.
+    /// Started attempts of one job (its worker lost, its deadline passed) before it is
+    /// recorded as an error; attempts lost from a worker's queue before they started do
+    /// not count. Every job ends within `job_timeout_s x max_attempts` of its first
+    /// assignment.
     #[serde(default = "default_max_attempts")]
     pub max_attempts: u32,
+    /// Most finite elements of one evaluation's mesh, for the embedded workers and for
+    /// `check` (estimated over the genes' bounds); external workers have their own
+    /// `--max-mesh-elements`.
+    #[serde(default = "default_max_mesh_elements")]
+    pub max_mesh_elements: usize,
+}
+
+fn default_max_mesh_elements() -> usize {
+    quietwheel_core::EvaluationLimits::default().max_mesh_elements
 }
 
 fn default_job_timeout() -> f64 {
@@ -138,6 +150,7 @@ impl Default for DispatchSection {
         Self {
             job_timeout_s: default_job_timeout(),
             max_attempts: default_max_attempts(),
+            max_mesh_elements: default_max_mesh_elements(),
         }
     }
 }
@@ -239,6 +252,15 @@ impl RunConfig {
         }
         let evaluation = self.evaluation();
         evaluation.validate().map_err(ConfigError::Field)?;
+        if evaluation.genes.len() > MAX_GENES {
+            return Err(field_error(
+                "genes",
+                format!(
+                    "at most {MAX_GENES} genes travel in a job, got {}",
+                    evaluation.genes.len()
+                ),
+            ));
+        }
         let names = evaluation.objective_names();
         if !names.contains(&self.run.objective) {
             return Err(field_error(
@@ -324,6 +346,28 @@ impl RunConfig {
             return Err(field_error(
                 "dispatch.max_attempts",
                 format!("must be between 1 and 100, got {}", d.max_attempts),
+            ));
+        }
+        let mesh_range = quietwheel_core::EvaluationLimits::MESH_ELEMENTS;
+        if !mesh_range.contains(&d.max_mesh_elements) {
+            return Err(field_error(
+                "dispatch.max_mesh_elements",
+                format!(
+                    "must be in [{}, {}], got {}",
+                    mesh_range.start(),
+                    mesh_range.end(),
+                    d.max_mesh_elements
+                ),
+            ));
+        }
+        let estimate = evaluation.largest_mesh_estimate();
+        if estimate > d.max_mesh_elements {
+            return Err(field_error(
+                "problem.wheel_section.modal.max_element_size",
+                format!(
+                    "designs within the genes' bounds would need meshes of about {estimate} elements, more than dispatch.max_mesh_elements = {} (one analysis of 12 259 elements peaks at 1.57 GB); use larger elements or raise the cap",
+                    d.max_mesh_elements
+                ),
             ));
         }
         Ok(())
@@ -412,6 +456,25 @@ pub(crate) mod tests {
             c.ga_settings().elite_count,
             default_elite_count(c.ga.population)
         );
+    }
+
+    #[test]
+    fn meshes_over_the_cap_and_overflowing_ranges_are_refused() {
+        let mut c = RunConfig::embedded_default();
+        c.dispatch.max_mesh_elements = 100;
+        assert_eq!(
+            field_of(c.validate().map(|_| c.clone())),
+            "problem.wheel_section.modal.max_element_size"
+        );
+        c.dispatch.max_mesh_elements = 10;
+        assert_eq!(
+            field_of(c.validate().map(|_| c.clone())),
+            "dispatch.max_mesh_elements"
+        );
+        let mut c = rastrigin();
+        c.genes[0].lower = -1.7e308;
+        c.genes[0].upper = 1.7e308;
+        assert_eq!(field_of(c.validate().map(|_| c.clone())), "genes[0].upper");
     }
 
     #[test]

@@ -1,20 +1,26 @@
 //! The dispatcher: hands jobs to workers over Zenoh and collects their results.
 //!
-//! Pull, not broadcast: a worker grants credits and the master sends each job to exactly
-//! one worker holding credit, round-robin over them. A worker's liveliness token
-//! disappearing, or a job outliving its deadline, puts the job back at the front of the
-//! queue; after `max_attempts` assignments it is recorded as an error. The first result for
-//! a job wins; duplicates, late answers and results for unknown jobs are dropped by job id
-//! (their credit still counts). Results are handed back ordered by job index, never by
-//! arrival, which keeps seeded runs reproducible whatever the workers do.
+//! Pull, not broadcast: a worker announces its limits and grants credits, and the master
+//! sends each job to exactly one worker holding credit, round-robin over them, in batches
+//! no larger than the worker takes. A worker's liveliness token disappearing, or a job
+//! outliving its deadline, puts the job back at the front of the queue. Only an attempt the
+//! worker had started (it said so before evaluating) counts: after `max_attempts` started
+//! attempts the job is recorded as an error, while jobs lost from a worker's queue go back
+//! without counting, so worker churn never changes a result. Every job ends within
+//! `job_timeout x max_attempts` of its first assignment (then it is abandoned as an
+//! error), whatever the workers do. The first result for a job from a worker it was
+//! assigned to wins; duplicates, late answers, results for unknown jobs and results from
+//! other workers are dropped (their credit still counts). Results are handed back ordered
+//! by job index, never by arrival, which keeps seeded runs reproducible.
 
 use quietwheel_core::EvaluationConfig;
 use quietwheel_core::Outcome;
-use quietwheel_protocol::messages::genome_digest;
+use quietwheel_protocol::messages::{MAX_BATCH, genome_digest};
 use quietwheel_protocol::{
-    ConfigHash, ConfigReply, Credit, Job, JobBatch, JobResult, ResultStatus, RunKeys, Timings,
-    WorkerHello, decode, encode,
+    ConfigHash, ConfigReply, Credit, Job, JobBatch, JobResult, JobsStarted, ResultStatus, RunKeys,
+    Timings, WireMessage, WorkerHello, decode, encode,
 };
+use quietwheel_worker::Throttle;
 use std::collections::{HashMap, HashSet, VecDeque};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -61,6 +67,10 @@ pub struct DispatchStats {
     pub rejected: u64,
     pub duplicates: u64,
     pub malformed: u64,
+    /// Results from a worker the job was never assigned to.
+    pub unassigned: u64,
+    /// Jobs abandoned at the liveness bound (`job_timeout x max_attempts`).
+    pub abandoned_late: u64,
 }
 
 enum Event {
@@ -68,8 +78,16 @@ enum Event {
     WorkerDown(String),
     Hello(WorkerHello),
     Credit(Credit),
+    Started(JobsStarted),
     Result(Box<JobResult>, Instant),
     Malformed,
+}
+
+/// What a worker's hello said it takes.
+#[derive(Clone, Copy, Debug)]
+struct Limits {
+    max_batch: u32,
+    max_outstanding: u32,
 }
 
 #[derive(Default)]
@@ -78,18 +96,34 @@ struct WorkerState {
     credits: u32,
     assigned: HashSet<u64>,
     host: String,
+    /// None until the worker's hello arrives: no job is sent before.
+    limits: Option<Limits>,
 }
 
 struct Slot {
     job: Job,
     digest: u64,
+    /// Attempts the assigned workers had started (a lost job that was only queued at a
+    /// worker does not count).
     attempts: u32,
     rejections: u32,
     assigned: Option<(String, Instant)>,
+    /// Whether the current assignment's worker said it started the job.
+    started: bool,
+    /// Every worker the job was sent to: only their results are taken.
+    sent_to: HashSet<String>,
+    /// The first assignment: the job ends within `job_timeout x max_attempts` of it.
+    first_assigned: Option<Instant>,
     /// Counts assignments, so a stale deadline entry is recognised.
     serial: u64,
     done: Option<Completed>,
 }
+
+/// How often unfinished jobs are checked against the liveness bound.
+const LIVENESS_SCAN: Duration = Duration::from_millis(250);
+
+/// Warnings about bad messages: one line per interval, the rest counted.
+static BAD_MESSAGES: Throttle = Throttle::new(Duration::from_secs(10));
 
 /// Deadlines in assignment order (the timeout is fixed, so they are sorted):
 /// (deadline, job id, assignment serial).
@@ -105,6 +139,8 @@ pub struct Dispatcher {
     configs: Arc<Mutex<HashMap<ConfigHash, Vec<u8>>>>,
     workers: HashMap<String, WorkerState>,
     stats: DispatchStats,
+    /// When the last evaluated result arrived (or the current batch began).
+    last_result: Instant,
     _subscribers: Vec<Subscriber<()>>,
     _queryable: Queryable<()>,
     _token: Option<LivelinessToken>,
@@ -153,13 +189,30 @@ impl Dispatcher {
                     let worker = k.leaf("hello", sample.key_expr().as_str());
                     let event = match (worker, decode::<WorkerHello>(&sample.payload().to_bytes()))
                     {
-                        (Some(w), Ok(hello)) if hello.worker_id == w => Event::Hello(hello),
+                        (Some(w), Ok(hello))
+                            if hello.worker_id == w && hello.validate().is_ok() =>
+                        {
+                            Event::Hello(hello)
+                        }
+                        (Some(_), Ok(hello)) if hello.validate().is_err() => {
+                            BAD_MESSAGES.warn(|| {
+                                format!(
+                                    "dropping a worker announcement with impossible limits from {}",
+                                    hello.worker_id
+                                )
+                            });
+                            Event::Malformed
+                        }
                         (_, Err(e)) => {
-                            warn!("dropping a malformed worker announcement: {e}");
+                            BAD_MESSAGES
+                                .warn(|| format!("dropping a malformed worker announcement: {e}"));
                             Event::Malformed
                         }
                         _ => {
-                            warn!("dropping a worker announcement whose id does not match its key");
+                            BAD_MESSAGES.warn(|| {
+                                "dropping a worker announcement whose id does not match its key"
+                                    .into()
+                            });
                             Event::Malformed
                         }
                     };
@@ -179,11 +232,13 @@ impl Dispatcher {
                     let event = match (worker, decode::<Credit>(&sample.payload().to_bytes())) {
                         (Some(w), Ok(credit)) if credit.worker_id == w => Event::Credit(credit),
                         (_, Err(e)) => {
-                            warn!("dropping a malformed credit: {e}");
+                            BAD_MESSAGES.warn(|| format!("dropping a malformed credit: {e}"));
                             Event::Malformed
                         }
                         _ => {
-                            warn!("dropping a credit whose worker id does not match its key");
+                            BAD_MESSAGES.warn(|| {
+                                "dropping a credit whose worker id does not match its key".into()
+                            });
                             Event::Malformed
                         }
                     };
@@ -208,11 +263,14 @@ impl Dispatcher {
                             Event::Result(Box::new(result), arrived)
                         }
                         (_, Err(e)) => {
-                            warn!("dropping a malformed result: {e}");
+                            BAD_MESSAGES.warn(|| format!("dropping a malformed result: {e}"));
                             Event::Malformed
                         }
                         _ => {
-                            warn!("dropping a result whose worker or run does not match its key");
+                            BAD_MESSAGES.warn(|| {
+                                "dropping a result whose worker or run does not match its key"
+                                    .into()
+                            });
                             Event::Malformed
                         }
                     };
@@ -220,6 +278,32 @@ impl Dispatcher {
                 })
                 .await
                 .map_err(zerr("cannot subscribe to results"))?,
+        );
+
+        let k = keys.clone();
+        let t = tx.clone();
+        subscribers.push(
+            session
+                .declare_subscriber(keys.all_started())
+                .callback(move |sample| {
+                    let worker = k.leaf("started", sample.key_expr().as_str());
+                    let event = match (worker, decode::<JobsStarted>(&sample.payload().to_bytes())) {
+                        (Some(w), Ok(notice)) if notice.worker_id == w && notice.run_id == k.run() => {
+                            Event::Started(notice)
+                        }
+                        (_, Err(e)) => {
+                            BAD_MESSAGES.warn(|| format!("dropping a malformed start notice: {e}"));
+                            Event::Malformed
+                        }
+                        _ => {
+                            BAD_MESSAGES.warn(|| "dropping a start notice whose worker or run does not match its key".into());
+                            Event::Malformed
+                        }
+                    };
+                    let _ = t.send(event);
+                })
+                .await
+                .map_err(zerr("cannot subscribe to start notices"))?,
         );
 
         let configs: Arc<Mutex<HashMap<ConfigHash, Vec<u8>>>> = Arc::default();
@@ -253,6 +337,7 @@ impl Dispatcher {
             configs,
             workers: HashMap::new(),
             stats: DispatchStats::default(),
+            last_result: Instant::now(),
             _subscribers: subscribers,
             _queryable: queryable,
             _token: None,
@@ -273,8 +358,9 @@ impl Dispatcher {
         while let Ok(reply) = replies.recv_async().await {
             if reply.result().is_ok() {
                 anyhow::bail!(
-                    "run {} is already served by another master on this network",
-                    self.keys.run()
+                    "run {run} is already served by another master on this network (its liveliness token {token} exists). If that master was stopped a moment ago, its token expires within the Zenoh lease (10 s by default): try again. If another master really serves it, resume or start this run under another id (--run-id). If nobody should hold it, someone on the network is squatting the run id: an open network cannot prevent that; see \"Security\" in the README",
+                    run = self.keys.run(),
+                    token = self.keys.master_token()
                 );
             }
         }
@@ -316,7 +402,7 @@ impl Dispatcher {
             let ready = self
                 .workers
                 .values()
-                .filter(|w| w.alive && w.credits > 0)
+                .filter(|w| w.alive && w.credits > 0 && w.limits.is_some())
                 .count();
             if ready >= count {
                 return ready;
@@ -349,6 +435,9 @@ impl Dispatcher {
                 attempts: 0,
                 rejections: 0,
                 assigned: None,
+                started: false,
+                sent_to: HashSet::new(),
+                first_assigned: None,
                 serial: 0,
                 done: None,
             };
@@ -362,6 +451,8 @@ impl Dispatcher {
         let mut last_progress = Instant::now();
         let mut waiting_logged = false;
         let mut deadlines = Deadlines::new();
+        let mut last_liveness_scan = Instant::now();
+        self.last_result = Instant::now();
         while remaining > 0 {
             self.assign(&mut slots, &mut pending, &mut deadlines).await;
             if !waiting_logged
@@ -372,8 +463,10 @@ impl Dispatcher {
                 waiting_logged = true;
             }
             let next_deadline = deadlines.front().map(|(at, _, _)| *at);
+            let soon = Instant::now() + Duration::from_secs(1);
             let wake = next_deadline
-                .unwrap_or_else(|| Instant::now() + Duration::from_secs(1))
+                .unwrap_or(soon)
+                .min(soon)
                 .min(Instant::now() + self.options.progress_every);
             let event = tokio::time::timeout_at(wake.into(), self.events.recv()).await;
             match event {
@@ -388,6 +481,10 @@ impl Dispatcher {
                 Err(_) => {}
             }
             remaining -= self.expire(&mut slots, &mut pending, &mut deadlines, &mut on_complete);
+            if last_liveness_scan.elapsed() >= LIVENESS_SCAN {
+                remaining -= self.give_up_late(&mut slots, &mut pending, &mut on_complete);
+                last_liveness_scan = Instant::now();
+            }
             if last_progress.elapsed() >= self.options.progress_every {
                 info!(
                     done = total - remaining,
@@ -416,7 +513,7 @@ impl Dispatcher {
         let mut eligible: Vec<String> = self
             .workers
             .iter()
-            .filter(|(_, w)| w.alive && w.credits > 0)
+            .filter(|(_, w)| w.alive && w.credits > 0 && w.limits.is_some())
             .map(|(id, _)| id.clone())
             .collect();
         if eligible.is_empty() {
@@ -438,9 +535,11 @@ impl Dispatcher {
                 let slot = slots.get_mut(&job_id).expect("pending job has a slot");
                 worker.credits -= 1;
                 worker.assigned.insert(job_id);
-                slot.attempts += 1;
                 slot.serial += 1;
+                slot.started = false;
                 slot.assigned = Some((id.clone(), now));
+                slot.sent_to.insert(id.clone());
+                slot.first_assigned.get_or_insert(now);
                 deadlines.push_back((now + self.options.job_timeout, job_id, slot.serial));
                 batches
                     .entry(id.clone())
@@ -454,15 +553,19 @@ impl Dispatcher {
         }
         for (worker, jobs) in batches {
             self.stats.assigned += jobs.len() as u64;
-            let bytes = encode(&JobBatch { jobs });
-            let put = self
-                .session
-                .put(self.keys.jobs(&worker), bytes)
-                .congestion_control(CongestionControl::Block)
-                .await;
-            if let Err(e) = put {
-                // The deadline will put these jobs back in the queue.
-                warn!(worker = %worker, "cannot send jobs: {e}");
+            let max_batch = self.workers[&worker]
+                .limits
+                .map_or(1, |l| l.max_batch as usize);
+            for batch in split_batches(jobs, max_batch) {
+                let put = self
+                    .session
+                    .put(self.keys.jobs(&worker), encode(&batch))
+                    .congestion_control(CongestionControl::Block)
+                    .await;
+                if let Err(e) = put {
+                    // The deadline will put these jobs back in the queue.
+                    warn!(worker = %worker, "cannot send jobs: {e}");
+                }
             }
         }
     }
@@ -505,13 +608,25 @@ impl Dispatcher {
                 }
             }
             Event::Hello(hello) => {
-                info!(worker = %hello.worker_id, host = %hello.host, slots = hello.slots, version = %hello.software, "worker joined");
-                self.workers.entry(hello.worker_id).or_default().host = hello.host;
+                info!(worker = %hello.worker_id, host = %hello.host, slots = hello.slots, max_batch = hello.max_batch, max_outstanding = hello.max_outstanding, version = %hello.software, "worker joined");
+                let worker = self.workers.entry(hello.worker_id).or_default();
+                worker.host = hello.host;
+                worker.limits = Some(Limits {
+                    max_batch: hello.max_batch,
+                    max_outstanding: hello.max_outstanding,
+                });
+                worker.credits = worker.credits.min(hello.max_outstanding);
                 0
             }
             Event::Credit(credit) => {
                 let worker = self.workers.entry(credit.worker_id).or_default();
-                worker.credits = worker.credits.saturating_add(credit.grant.min(1 << 16));
+                worker.add_credit(credit.grant);
+                0
+            }
+            Event::Started(notice) => {
+                for job_id in notice.job_ids {
+                    mark_started(slots, job_id, &notice.worker_id);
+                }
                 0
             }
             Event::Malformed => {
@@ -533,12 +648,15 @@ impl Dispatcher {
         on_complete: &mut impl FnMut(&Completed),
     ) -> usize {
         if let Some(worker) = self.workers.get_mut(&result.worker_id) {
-            worker.credits = worker.credits.saturating_add(result.credit.min(1 << 16));
+            worker.add_credit(result.credit);
             worker.assigned.remove(&result.job_id);
         } else if result.credit > 0 {
             // A result can overtake the token; keep its credit for when the token shows.
             let worker = self.workers.entry(result.worker_id.clone()).or_default();
-            worker.credits = worker.credits.saturating_add(result.credit.min(1 << 16));
+            worker.add_credit(result.credit);
+        }
+        for &job_id in result.started.iter().take(MAX_BATCH) {
+            mark_started(slots, job_id, &result.worker_id);
         }
         let Some(slot) = slots.get_mut(&result.job_id) else {
             self.stats.duplicates += 1;
@@ -550,9 +668,24 @@ impl Dispatcher {
             debug!(job = result.job_id, "dropping a duplicate result");
             return 0;
         }
+        if !slot.sent_to.contains(&result.worker_id) {
+            self.stats.unassigned += 1;
+            BAD_MESSAGES.warn(|| {
+                format!(
+                    "dropping a result for job {} from worker {}, which it was not sent to",
+                    result.job_id, result.worker_id
+                )
+            });
+            return 0;
+        }
         if result.genome_digest != slot.digest {
             self.stats.malformed += 1;
-            warn!(job = result.job_id, worker = %result.worker_id, "dropping a result for another genome");
+            BAD_MESSAGES.warn(|| {
+                format!(
+                    "dropping a result for another genome (job {}, worker {})",
+                    result.job_id, result.worker_id
+                )
+            });
             return 0;
         }
         let outcome = match result.status {
@@ -566,7 +699,7 @@ impl Dispatcher {
                     .is_some_and(|(w, _)| *w == result.worker_id)
                 {
                     slot.assigned = None;
-                    slot.attempts = slot.attempts.saturating_sub(1);
+                    slot.started = false;
                     if slot.rejections > 100 {
                         return self.finish(
                             result.job_id,
@@ -585,6 +718,15 @@ impl Dispatcher {
             }
             ResultStatus::Evaluated(outcome) => sanitize(outcome),
         };
+        self.last_result = arrived;
+        // An evaluated result was started, whether or not its notice came first.
+        let current = slot
+            .assigned
+            .as_ref()
+            .is_some_and(|(w, _)| *w == result.worker_id);
+        if !(current && slot.started) {
+            slot.attempts += 1;
+        }
         let round_trip = slot
             .assigned
             .as_ref()
@@ -648,8 +790,12 @@ impl Dispatcher {
     ) -> usize {
         let slot = slots.get_mut(&job_id).expect("requeued job has a slot");
         slot.assigned = None;
+        slot.started = false;
         if slot.attempts >= self.options.max_attempts {
-            let message = format!("abandoned after {} attempts (last: {why})", slot.attempts);
+            let message = format!(
+                "abandoned after {} started attempts (last: {why})",
+                slot.attempts
+            );
             warn!(job = job_id, "{message}");
             return self.finish(
                 job_id,
@@ -697,6 +843,117 @@ impl Dispatcher {
         }
         completed
     }
+
+    /// Abandons, as errors, the jobs not finished within `job_timeout x max_attempts` of
+    /// their first assignment: the bound on every job's life, whatever the workers do
+    /// (queued at workers that never start them, refused over and over, no worker with
+    /// credit left). Returns how many it abandoned.
+    fn give_up_late(
+        &mut self,
+        slots: &mut HashMap<u64, Slot>,
+        pending: &mut VecDeque<u64>,
+        on_complete: &mut impl FnMut(&Completed),
+    ) -> usize {
+        let bound = self.options.job_timeout * self.options.max_attempts.max(1);
+        let now = Instant::now();
+        // Workers that are there but answer nothing for as long (all stuck, their credit
+        // spent) cannot take the jobs still waiting to be sent: those end too. Without
+        // any live worker the master waits for workers instead.
+        let stalled = self.live_workers() > 0 && now.duration_since(self.last_result) >= bound;
+        let mut late: Vec<u64> = slots
+            .iter()
+            .filter(|(_, s)| {
+                s.done.is_none()
+                    && match s.first_assigned {
+                        Some(t) => now.saturating_duration_since(t) >= bound,
+                        None => stalled,
+                    }
+            })
+            .map(|(&id, _)| id)
+            .collect();
+        if late.is_empty() {
+            return 0;
+        }
+        late.sort_unstable();
+        pending.retain(|j| !late.contains(j));
+        for &job_id in &late {
+            let slot = slots.get_mut(&job_id).expect("late job has a slot");
+            if let Some((worker, _)) = slot.assigned.take()
+                && let Some(w) = self.workers.get_mut(&worker)
+            {
+                w.assigned.remove(&job_id);
+            }
+            let message = if slot.first_assigned.is_some() {
+                format!(
+                    "abandoned: not finished within {bound:?} (job_timeout x max_attempts) of its first assignment, {} started attempts",
+                    slot.attempts
+                )
+            } else {
+                format!(
+                    "abandoned: no worker answered anything for {bound:?} (job_timeout x max_attempts) while it waited to be sent"
+                )
+            };
+            warn!(job = job_id, "{message}");
+            self.stats.abandoned_late += 1;
+            self.finish(
+                job_id,
+                Outcome::error(message),
+                String::new(),
+                Timings::default(),
+                slots,
+                on_complete,
+            );
+        }
+        late.len()
+    }
+}
+
+impl WorkerState {
+    /// Adds granted credit, never beyond what the worker said it holds.
+    fn add_credit(&mut self, grant: u32) {
+        let cap = self.limits.map_or(1 << 16, |l| l.max_outstanding);
+        self.credits = self.credits.saturating_add(grant).min(cap);
+    }
+}
+
+/// Marks `job_id` started if it is currently assigned to `worker`; the attempt then counts.
+fn mark_started(slots: &mut HashMap<u64, Slot>, job_id: u64, worker: &str) {
+    if let Some(slot) = slots.get_mut(&job_id)
+        && slot.done.is_none()
+        && !slot.started
+        && slot.assigned.as_ref().is_some_and(|(w, _)| w == worker)
+    {
+        slot.started = true;
+        slot.attempts += 1;
+    }
+}
+
+/// Splits a worker's jobs into batches of at most `max_batch` jobs whose encoding fits the
+/// batch message's byte limit.
+fn split_batches(jobs: Vec<Job>, max_batch: usize) -> Vec<JobBatch> {
+    // Envelope and length prefix, then per job at most its fixed fields and 9 bytes a gene.
+    const ENVELOPE: usize = 16;
+    let job_bytes = |job: &Job| 96 + job.run_id.len() + 9 * job.genome.len();
+    let mut batches = Vec::new();
+    let mut current = Vec::new();
+    let mut bytes = ENVELOPE;
+    for job in jobs {
+        let size = job_bytes(&job);
+        if !current.is_empty()
+            && (current.len() >= max_batch.max(1) || bytes + size > JobBatch::MAX_BYTES)
+        {
+            batches.push(JobBatch {
+                jobs: std::mem::take(&mut current),
+            });
+            bytes = ENVELOPE;
+        }
+        bytes += size;
+        current.push(job);
+    }
+    if !current.is_empty() {
+        batches.push(JobBatch { jobs: current });
+    }
+    batches
 }
 
 /// A feasible outcome with a non-finite objective cannot be ranked: record it as an error.

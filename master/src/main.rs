@@ -199,17 +199,20 @@ fn drive(
     local_workers: Option<usize>,
 ) -> anyhow::Result<ExitCode> {
     if optimisation.is_finished() {
-        report(&optimisation.summary(), dir);
-        return Ok(ExitCode::SUCCESS);
+        return Ok(report(&optimisation.summary(), dir));
     }
     let local = local_workers.unwrap_or_else(default_local_workers);
     let rt = runtime()?;
-    rt.block_on(async move {
+    let code = rt.block_on(async move {
+        let limits = quietwheel_core::EvaluationLimits {
+            max_mesh_elements: optimisation.config().dispatch.max_mesh_elements,
+        };
         let mut net = RunNetwork::start(
             network,
             optimisation.run_id(),
             dispatch_options(optimisation.config()),
             local,
+            limits,
         )
         .await?;
         let outcome = tokio::select! {
@@ -217,14 +220,13 @@ fn drive(
             _ = tokio::signal::ctrl_c() => None,
         };
         let stats = net.dispatcher.stats().clone();
-        tokio::time::timeout(Duration::from_secs(10), net.shutdown())
+        tokio::time::timeout(Duration::from_secs(3), net.shutdown())
             .await
             .ok();
         match outcome {
             Some(Ok(summary)) => {
                 tracing::debug!(?stats, "dispatch statistics");
-                report(&summary, dir);
-                Ok(ExitCode::SUCCESS)
+                Ok(report(&summary, dir))
             }
             Some(Err(e)) => Err(e),
             None => {
@@ -235,10 +237,19 @@ fn drive(
                 Ok(ExitCode::from(130))
             }
         }
-    })
+    });
+    // An embedded evaluation still running (a stale job given to another worker, a stuck
+    // design) must not keep the process alive once the run is over.
+    rt.shutdown_timeout(Duration::from_millis(200));
+    code
 }
 
-fn report(summary: &Summary, dir: &Path) {
+/// Exit status of a run in which no design was feasible.
+const NO_FEASIBLE_DESIGN: u8 = 3;
+
+/// Prints the run's summary and writes its report; the exit status says whether a
+/// feasible design was found.
+fn report(summary: &Summary, dir: &Path) -> ExitCode {
     // Figures and summary; a failure here loses nothing of the run.
     if let Err(e) = quietwheel_master::study_report::write_run_report(dir) {
         tracing::warn!("the run report could not be written: {e:#}");
@@ -258,6 +269,19 @@ fn report(summary: &Summary, dir: &Path) {
         None => println!("no feasible design was found"),
     }
     println!("results in {}", dir.display());
+    if summary.best.is_some() {
+        return ExitCode::SUCCESS;
+    }
+    match quietwheel_master::store::outcome_reasons(dir) {
+        Ok(reasons) => {
+            eprintln!("error: no design of the run was feasible; what the designs gave:");
+            for (reason, count) in reasons {
+                eprintln!("  {count:>6}  {reason}");
+            }
+        }
+        Err(e) => eprintln!("error: no design of the run was feasible ({e:#})"),
+    }
+    ExitCode::from(NO_FEASIBLE_DESIGN)
 }
 
 #[derive(clap::Args, Debug)]

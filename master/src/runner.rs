@@ -4,6 +4,7 @@
 
 use crate::config::RunConfig;
 use crate::dispatch::{DispatchOptions, Dispatcher};
+use quietwheel_core::EvaluationLimits;
 use quietwheel_protocol::RunKeys;
 use quietwheel_worker::{NetworkArgs, WorkerOptions, host_name, run_worker};
 use std::time::Duration;
@@ -32,6 +33,7 @@ impl RunNetwork {
         run_id: &str,
         dispatch: DispatchOptions,
         local_workers: usize,
+        limits: EvaluationLimits,
     ) -> anyhow::Result<Self> {
         let keys = RunKeys::new(&network.prefix, run_id)?;
         let session = network.open().await?;
@@ -43,7 +45,8 @@ impl RunNetwork {
             let mut options = WorkerOptions::new(format!("{host}-{}-local{k}", std::process::id()));
             options.prefix = network.prefix.clone();
             options.run = Some(run_id.to_string());
-            options.shutdown_grace = Duration::from_secs(5);
+            options.shutdown_grace = Duration::from_secs(2);
+            options.limits = limits;
             local.push(tokio::spawn(run_worker(
                 session.clone(),
                 options,

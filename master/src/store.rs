@@ -464,6 +464,37 @@ fn parse_record(
 }
 
 /// The convergence history as CSV.
+/// How the run's evaluations ended, grouped: `feasible`, or the status with the kind of
+/// reason (its text up to the first number or colon), most frequent first.
+pub fn outcome_reasons(dir: &Path) -> Result<Vec<(String, usize)>> {
+    let path = dir.join(EVALUATIONS);
+    let mut reader =
+        csv::Reader::from_path(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let headers = reader.headers()?.clone();
+    let column = |name: &str| headers.iter().position(|h| h == name);
+    let (Some(status), Some(reason)) = (column("status"), column("reason")) else {
+        bail!("{} has no status and reason columns", path.display());
+    };
+    let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
+    for row in reader.records() {
+        let row = row?;
+        let status = row.get(status).unwrap_or("");
+        let kind = if status == "feasible" {
+            status.to_string()
+        } else {
+            let text = row.get(reason).unwrap_or("");
+            let cut = text
+                .find(|c: char| c.is_ascii_digit() || c == ':')
+                .unwrap_or(text.len());
+            format!("{status}: {}", text[..cut].trim())
+        };
+        *counts.entry(kind).or_default() += 1;
+    }
+    let mut counted: Vec<(String, usize)> = counts.into_iter().collect();
+    counted.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    Ok(counted)
+}
+
 pub fn history_csv(history: &[GenerationRecord]) -> String {
     let mut text = String::from(
         "generation,best_objective,generation_best,mean_objective,feasible,infeasible,errors,evaluated,reused,restarted,stall_change,wall_s\n",

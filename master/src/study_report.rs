@@ -138,7 +138,10 @@ pub fn write_run_report(run_dir: &Path) -> Result<()> {
             .as_array()
             .and_then(|a| a.iter().map(serde_json::Value::as_f64).collect());
         if let Some(genome) = genome {
-            let evaluator = WheelSectionEvaluator::new(problem.as_ref().clone())
+            let limits = quietwheel_core::EvaluationLimits {
+                max_mesh_elements: config.dispatch.max_mesh_elements,
+            };
+            let evaluator = WheelSectionEvaluator::new(problem.as_ref().clone(), limits)
                 .map_err(|e| e.within("problem.wheel_section"))?;
             let reference = WheelGenes::REFERENCE.to_genome();
             let (ref_section, ref_modes, ref_noise) = evaluator

@@ -1,13 +1,16 @@
 //! The dispatcher and a worker in one process over loopback Zenoh: bad genomes come back as
 //! error outcomes, hostile or malformed messages are dropped without harm, duplicate and
-//! stale results are dropped by job id, rejected jobs go to another worker.
+//! stale results are dropped by job id, results from workers a job was not sent to are
+//! dropped, rejected jobs go to another worker, batches respect the worker's limits, only
+//! started attempts count and every job ends within the liveness bound.
 
 use quietwheel_core::analytic::RastriginConfig;
 use quietwheel_core::{EvaluationConfig, GeneSpec, GenomeSchema, Outcome, Problem};
 use quietwheel_master::dispatch::{DispatchOptions, Dispatcher};
 use quietwheel_protocol::messages::genome_digest;
 use quietwheel_protocol::{
-    ConfigHash, Credit, Job, JobBatch, JobResult, ResultStatus, RunKeys, Timings, decode, encode,
+    ConfigHash, Credit, Job, JobBatch, JobResult, JobsStarted, ResultStatus, RunKeys, Timings,
+    WorkerHello, decode, encode,
 };
 use quietwheel_worker::{NetworkArgs, WorkerOptions, run_worker};
 use std::net::TcpListener;
@@ -76,16 +79,17 @@ async fn wait_for_master(session: &zenoh::Session, keys: &RunKeys) {
         .unwrap();
 }
 
-/// A hand-made worker's presence on the run: its job subscription and its token, made
-/// once the master is visible.
-async fn fake_worker(
+type JobSubscriber =
+    zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>;
+
+/// A hand-made worker's presence on the run: its job subscription, its token and its
+/// hello (taking batches of up to `max_batch` jobs), made once the master is visible.
+async fn fake_worker_with(
     session: &zenoh::Session,
     keys: &RunKeys,
     me: &str,
-) -> (
-    zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
-    zenoh::liveliness::LivelinessToken,
-) {
+    max_batch: u32,
+) -> (JobSubscriber, zenoh::liveliness::LivelinessToken) {
     wait_for_master(session, keys).await;
     let jobs = session.declare_subscriber(keys.jobs(me)).await.unwrap();
     let token = session
@@ -93,7 +97,52 @@ async fn fake_worker(
         .declare_token(keys.worker_token(me))
         .await
         .unwrap();
+    let hello = WorkerHello {
+        worker_id: me.into(),
+        host: "test".into(),
+        slots: 1,
+        max_batch,
+        max_outstanding: 64,
+        software: "test".into(),
+    };
+    session
+        .put(keys.hello(me), encode(&hello))
+        .congestion_control(CongestionControl::Block)
+        .await
+        .unwrap();
     (jobs, token)
+}
+
+async fn fake_worker(
+    session: &zenoh::Session,
+    keys: &RunKeys,
+    me: &str,
+) -> (JobSubscriber, zenoh::liveliness::LivelinessToken) {
+    fake_worker_with(session, keys, me, 64).await
+}
+
+async fn put(session: &zenoh::Session, key: String, bytes: Vec<u8>) {
+    session
+        .put(key, bytes)
+        .congestion_control(CongestionControl::Block)
+        .await
+        .unwrap();
+}
+
+fn evaluated(job: &Job, worker: &str, value: f64, started: Vec<u64>) -> JobResult {
+    JobResult {
+        run_id: job.run_id.clone(),
+        job_id: job.job_id,
+        worker_id: worker.into(),
+        genome_digest: genome_digest(&job.genome),
+        status: ResultStatus::Evaluated(Outcome::Feasible {
+            objectives: vec![value, 0.0],
+            diagnostics: vec![],
+        }),
+        timings: Timings::default(),
+        credit: 1,
+        started,
+    }
 }
 
 /// Fails instead of hanging.
@@ -250,6 +299,7 @@ async fn duplicates_stale_results_and_rejections_are_handled_by_job_id() {
                             status,
                             timings: Timings::default(),
                             credit,
+                            started: Vec::new(),
                         };
                     let digest = genome_digest(&job.genome);
                     let mut replies = Vec::new();
@@ -337,9 +387,141 @@ async fn a_job_no_worker_finishes_is_abandoned_after_max_attempts() {
     let done = within(dispatcher.evaluate(vec![job(run, hash, 1, vec![0.0, 0.0])], |_| {}))
         .await
         .unwrap();
+    // It never said it started the job: the deadlines requeue it without counting an
+    // attempt, and the liveness bound (2 x 200 ms) ends it.
     match &done[0].outcome {
-        Outcome::Error { message } => assert!(message.contains("abandoned after 2"), "{message}"),
+        Outcome::Error { message } => {
+            assert!(message.contains("not finished within"), "{message}");
+            assert!(message.contains("0 started attempts"), "{message}");
+        }
         other => panic!("{other:?}"),
     }
-    assert_eq!(dispatcher.stats().requeued_deadline, 2);
+    assert_eq!(done[0].attempts, 0);
+    assert!(dispatcher.stats().requeued_deadline >= 1);
+    assert_eq!(dispatcher.stats().abandoned_late, 1);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn batches_respect_the_workers_limit_and_only_its_results_count() {
+    let (master_session, fake_session) = sessions().await;
+    let run = "limits";
+    let keys = RunKeys::new("quietwheel", run).unwrap();
+    let mut dispatcher = Dispatcher::start(master_session.clone(), keys.clone(), options())
+        .await
+        .unwrap();
+    let hash = dispatcher.publish_config(&config());
+    let me = "small-batches";
+    let (jobs_sub, _token) = fake_worker_with(&fake_session, &keys, me, 3).await;
+    let grant = Credit {
+        worker_id: me.into(),
+        grant: 10,
+    };
+    put(&fake_session, keys.credit(me), encode(&grant)).await;
+    let answering = tokio::spawn({
+        let session = fake_session.clone();
+        let keys = keys.clone();
+        async move {
+            let mut sizes = Vec::new();
+            let mut answered = 0;
+            while answered < 10 {
+                let sample = jobs_sub.recv_async().await.unwrap();
+                let batch: JobBatch = decode(&sample.payload().to_bytes()).unwrap();
+                sizes.push(batch.jobs.len());
+                for job in batch.jobs {
+                    // A forger answers first under another worker's id, then the worker.
+                    let forged = evaluated(&job, "forger", -12345.0, vec![]);
+                    put(&session, keys.result("forger"), encode(&forged)).await;
+                    let real = evaluated(&job, me, job.genome[0], vec![]);
+                    put(&session, keys.result(me), encode(&real)).await;
+                    answered += 1;
+                }
+            }
+            sizes
+        }
+    });
+    let jobs: Vec<Job> = (0..10)
+        .map(|i| job(run, hash, i, vec![i as f64, 0.0]))
+        .collect();
+    let done = within(dispatcher.evaluate(jobs, |_| {})).await.unwrap();
+    for (i, c) in done.iter().enumerate() {
+        match &c.outcome {
+            Outcome::Feasible { objectives, .. } => assert_eq!(objectives[0], i as f64),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(c.worker_id, me);
+    }
+    let sizes = answering.await.unwrap();
+    assert!(sizes.iter().all(|&n| n <= 3), "{sizes:?}");
+    assert_eq!(sizes.iter().sum::<usize>(), 10);
+    assert_eq!(dispatcher.stats().unassigned, 10);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn only_started_attempts_count_when_a_worker_is_lost() {
+    let (master_session, fake_session) = sessions().await;
+    let run = "churn";
+    let keys = RunKeys::new("quietwheel", run).unwrap();
+    let mut opts = options();
+    opts.max_attempts = 1;
+    let mut dispatcher = Dispatcher::start(master_session.clone(), keys.clone(), opts)
+        .await
+        .unwrap();
+    let hash = dispatcher.publish_config(&config());
+    // Worker A takes both jobs, says it started job 0 only, then vanishes.
+    let a = "worker-a";
+    let (a_jobs, a_token) = fake_worker(&fake_session, &keys, a).await;
+    let grant = |worker: &str| {
+        encode(&Credit {
+            worker_id: worker.into(),
+            grant: 2,
+        })
+    };
+    put(&fake_session, keys.credit(a), grant(a)).await;
+    let jobs: Vec<Job> = (0..2)
+        .map(|i| job(run, hash, i, vec![i as f64, 0.0]))
+        .collect();
+    let session = fake_session.clone();
+    let k = keys.clone();
+    let scenario = tokio::spawn(async move {
+        let mut held = Vec::new();
+        while held.len() < 2 {
+            let sample = a_jobs.recv_async().await.unwrap();
+            let batch: JobBatch = decode(&sample.payload().to_bytes()).unwrap();
+            held.extend(batch.jobs);
+        }
+        let notice = JobsStarted {
+            run_id: k.run().into(),
+            worker_id: a.into(),
+            job_ids: vec![0],
+        };
+        put(&session, k.started(a), encode(&notice)).await;
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        drop(a_token);
+        // Worker B then answers whatever it is sent.
+        let b = "worker-b";
+        let (b_jobs, b_token) = fake_worker(&session, &k, b).await;
+        put(&session, k.credit(b), grant(b)).await;
+        let mut answered = 0;
+        while answered < 1 {
+            let sample = b_jobs.recv_async().await.unwrap();
+            let batch: JobBatch = decode(&sample.payload().to_bytes()).unwrap();
+            for job in batch.jobs {
+                let result = evaluated(&job, b, 7.0, vec![]);
+                put(&session, k.result(b), encode(&result)).await;
+                answered += 1;
+            }
+        }
+        b_token
+    });
+    let done = within(dispatcher.evaluate(jobs, |_| {})).await.unwrap();
+    let _b_token = scenario.await.unwrap();
+    // Job 0 had started at A: with max_attempts 1 its loss ends it as an error. Job 1 was
+    // only queued at A: it went to B and was evaluated there, one attempt.
+    match &done[0].outcome {
+        Outcome::Error { message } => assert!(message.contains("1 started attempts"), "{message}"),
+        other => panic!("{other:?}"),
+    }
+    assert!(done[1].outcome.is_feasible(), "{:?}", done[1].outcome);
+    assert_eq!(done[1].attempts, 1);
+    assert_eq!(done[1].worker_id, "worker-b");
 }

@@ -1,4 +1,4 @@
-//! Key expressions. Everything of a run lives under `<prefix>/v1/<run>/`:
+//! Key expressions. Everything of a run lives under `<prefix>/v<version>/<run>/`:
 //!
 //! | key | what | who declares |
 //! |---|---|---|
@@ -8,9 +8,10 @@
 //! | `credit/<worker>` | [`crate::Credit`] | worker puts |
 //! | `job/<worker>` | [`crate::JobBatch`] for that worker only | master puts |
 //! | `result/<worker>` | [`crate::JobResult`] | worker puts |
+//! | `started/<worker>` | [`crate::JobsStarted`] | worker puts |
 //! | `config/<hash>` | [`crate::ConfigReply`] | master's queryable |
 //!
-//! Workers find runs through the master tokens (`<prefix>/v1/*/master`).
+//! Workers find runs through the master tokens (`<prefix>/v<version>/*/master`).
 
 use crate::PROTOCOL_VERSION;
 use crate::messages::{ConfigHash, is_valid_id};
@@ -115,6 +116,14 @@ impl RunKeys {
         format!("{}/result/*", self.base)
     }
 
+    pub fn started(&self, worker: &str) -> String {
+        format!("{}/started/{worker}", self.base)
+    }
+
+    pub fn all_started(&self) -> String {
+        format!("{}/started/*", self.base)
+    }
+
     pub fn config(&self, hash: &ConfigHash) -> String {
         format!("{}/config/{}", self.base, hash.to_hex())
     }
@@ -147,22 +156,22 @@ mod tests {
     #[test]
     fn keys_carry_version_and_run() {
         let keys = RunKeys::new("lab/quietwheel", "run-7").unwrap();
-        assert_eq!(keys.master_token(), "lab/quietwheel/v1/run-7/master");
-        assert_eq!(keys.jobs("w1"), "lab/quietwheel/v1/run-7/job/w1");
+        assert_eq!(keys.master_token(), "lab/quietwheel/v2/run-7/master");
+        assert_eq!(keys.jobs("w1"), "lab/quietwheel/v2/run-7/job/w1");
         assert_eq!(
-            keys.leaf("result", "lab/quietwheel/v1/run-7/result/w1"),
+            keys.leaf("result", "lab/quietwheel/v2/run-7/result/w1"),
             Some("w1")
         );
         assert_eq!(
-            keys.leaf("result", "lab/quietwheel/v1/run-8/result/w1"),
+            keys.leaf("result", "lab/quietwheel/v2/run-8/result/w1"),
             None
         );
         assert_eq!(
-            keys.leaf("result", "lab/quietwheel/v1/run-7/credit/w1"),
+            keys.leaf("result", "lab/quietwheel/v2/run-7/credit/w1"),
             None
         );
         assert_eq!(
-            keys.leaf("result", "lab/quietwheel/v1/run-7/result/a/b"),
+            keys.leaf("result", "lab/quietwheel/v2/run-7/result/a/b"),
             None
         );
         assert_eq!(

@@ -12,10 +12,11 @@ pub mod keys;
 pub mod messages;
 
 /// Version of the wire protocol; part of every key expression and every envelope.
-pub const PROTOCOL_VERSION: u16 = 1;
+pub const PROTOCOL_VERSION: u16 = 2;
 
 pub use codec::{DecodeError, WireMessage, decode, encode};
 pub use keys::{KeyError, RunKeys};
 pub use messages::{
-    ConfigHash, ConfigReply, Credit, Job, JobBatch, JobResult, ResultStatus, Timings, WorkerHello,
+    ConfigHash, ConfigReply, Credit, Job, JobBatch, JobResult, JobsStarted, ResultStatus, Timings,
+    WorkerHello,
 };

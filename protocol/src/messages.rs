@@ -1,9 +1,11 @@
-//! Message types of protocol version 1.
+//! Message types of the wire protocol.
 //!
 //! Flow: the master serves the evaluation config on a queryable, named by the SHA-256 of
-//! its encoding; a worker announces itself ([`WorkerHello`]) and grants credits
-//! ([`Credit`]); the master sends at most that many jobs ([`JobBatch`]) to that worker
-//! only; the worker answers each job with a [`JobResult`], which also grants new credit.
+//! its encoding; a worker announces itself and its limits ([`WorkerHello`]) and grants
+//! credits ([`Credit`]); the master sends at most that many jobs, in batches no larger
+//! than the worker accepts ([`JobBatch`]), to that worker only; the worker says which jobs
+//! it begins to evaluate ([`JobsStarted`], or on the result it sends just before) and
+//! answers each job with a [`JobResult`], which also grants new credit.
 
 use crate::codec::{DecodeError, WireMessage};
 use quietwheel_core::{EvaluationConfig, Outcome};
@@ -104,15 +106,35 @@ impl WireMessage for ConfigReply {
     const MAX_BYTES: usize = 16 << 20;
 }
 
-/// A worker's announcement when it joins a run.
+/// A worker's announcement when it joins a run, with the limits the master must keep.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WorkerHello {
     pub worker_id: String,
     pub host: String,
     /// Evaluations the worker runs at once.
     pub slots: u32,
+    /// Most jobs the worker takes in one batch.
+    pub max_batch: u32,
+    /// Most jobs the worker holds at once, queued and running (the credit it grants in
+    /// all); jobs beyond it are refused.
+    pub max_outstanding: u32,
     /// Version of the worker program.
     pub software: String,
+}
+
+impl WorkerHello {
+    pub fn validate(&self) -> Result<(), DecodeError> {
+        if self.max_batch == 0 || self.max_batch as usize > MAX_BATCH {
+            return Err(DecodeError::Invalid(format!(
+                "max_batch {} outside 1..={MAX_BATCH}",
+                self.max_batch
+            )));
+        }
+        if self.max_outstanding == 0 {
+            return Err(DecodeError::Invalid("max_outstanding is 0".into()));
+        }
+        Ok(())
+    }
 }
 
 impl WireMessage for WorkerHello {
@@ -206,11 +228,28 @@ pub struct JobResult {
     pub timings: Timings,
     /// New credit granted with this result (normally 1: the slot it frees).
     pub credit: u32,
+    /// Jobs of the run this worker began to evaluate right after this one (saves a
+    /// [`JobsStarted`] message per job).
+    pub started: Vec<u64>,
 }
 
 impl WireMessage for JobResult {
     const KIND: u8 = 5;
     const MAX_BYTES: usize = 1 << 20;
+}
+
+/// Jobs a worker has begun to evaluate (the evaluator built, the evaluation under way):
+/// only such a job's loss counts as a failed attempt.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct JobsStarted {
+    pub run_id: String,
+    pub worker_id: String,
+    pub job_ids: Vec<u64>,
+}
+
+impl WireMessage for JobsStarted {
+    const KIND: u8 = 6;
+    const MAX_BYTES: usize = 64 << 10;
 }
 
 #[cfg(test)]
@@ -314,8 +353,15 @@ mod tests {
                 evaluation_us: 99,
             },
             credit: 1,
+            started: vec![2, 3],
         };
         assert_eq!(decode::<JobResult>(&encode(&result)).unwrap(), result);
+        let notice = JobsStarted {
+            run_id: "r".into(),
+            worker_id: "w".into(),
+            job_ids: vec![7],
+        };
+        assert_eq!(decode::<JobsStarted>(&encode(&notice)).unwrap(), notice);
         let batch = JobBatch {
             jobs: vec![job(vec![0.25, -0.0, 1e300]), job(vec![])],
         };
@@ -324,9 +370,17 @@ mod tests {
             worker_id: "host-1".into(),
             host: "host".into(),
             slots: 2,
+            max_batch: 3,
+            max_outstanding: 3,
             software: "0.1.0".into(),
         };
         assert_eq!(decode::<WorkerHello>(&encode(&hello)).unwrap(), hello);
+        assert!(hello.validate().is_ok());
+        let impossible = WorkerHello {
+            max_batch: 0,
+            ..hello.clone()
+        };
+        assert!(impossible.validate().is_err());
         let credit = Credit {
             worker_id: "w".into(),
             grant: 4,

@@ -5,7 +5,9 @@
 //! leave at any time. The master binary runs the same code in-process (embedded mode).
 
 pub mod net;
+pub mod throttle;
 pub mod worker;
 
 pub use net::NetworkArgs;
+pub use throttle::Throttle;
 pub use worker::{WorkerOptions, default_worker_id, host_name, run_worker};

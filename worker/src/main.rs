@@ -28,6 +28,10 @@ struct Cli {
     /// Seconds to wait for a config from the master.
     #[arg(long, default_value_t = 10.0)]
     config_timeout: f64,
+    /// Most finite elements of one evaluation's mesh (about 1.6 GB per evaluation at
+    /// 12 000); designs beyond it are reported as errors.
+    #[arg(long, default_value_t = quietwheel_core::EvaluationLimits::default().max_mesh_elements)]
+    max_mesh_elements: usize,
 }
 
 fn main() -> ExitCode {
@@ -54,6 +58,7 @@ fn main() -> ExitCode {
     options.prefix = cli.network.prefix.clone();
     options.run = cli.run;
     options.config_timeout = Duration::from_secs_f64(cli.config_timeout);
+    options.limits.max_mesh_elements = cli.max_mesh_elements;
     if let Err(e) = options
         .check()
         .and_then(|_| cli.network.zenoh_config().map(|_| ()))
@@ -76,9 +81,12 @@ fn main() -> ExitCode {
             let _ = stop_tx.send(true);
         });
         let outcome = run_worker(session.clone(), options, stop_rx).await;
-        let _ = session.close().await;
+        let _ = tokio::time::timeout(Duration::from_secs(2), session.close()).await;
         outcome
     });
+    // An evaluation still running on a blocking thread (a stuck design) must not keep the
+    // process alive: its job goes to another worker when this one's token disappears.
+    runtime.shutdown_timeout(Duration::from_millis(200));
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -1,12 +1,14 @@
 //! The worker's event loop: join runs, receive jobs, evaluate, answer (see the message flow
 //! in `quietwheel_protocol::messages`).
 
-use quietwheel_core::Evaluator;
+use crate::throttle::Throttle;
+use quietwheel_core::{EvaluationLimits, Evaluator};
 use quietwheel_protocol::keys::{all_master_tokens, run_of_master_token};
+use quietwheel_protocol::messages::MAX_BATCH;
 use quietwheel_protocol::messages::{genome_digest, is_valid_id};
 use quietwheel_protocol::{
-    ConfigHash, ConfigReply, Credit, Job, JobBatch, JobResult, ResultStatus, RunKeys, Timings,
-    WorkerHello, decode, encode,
+    ConfigHash, ConfigReply, Credit, Job, JobBatch, JobResult, JobsStarted, ResultStatus, RunKeys,
+    Timings, WorkerHello, decode, encode,
 };
 use std::collections::HashMap;
 use std::panic::AssertUnwindSafe;
@@ -39,8 +41,11 @@ pub struct WorkerOptions {
     pub run: Option<String>,
     /// How long to wait for a config from the master.
     pub config_timeout: Duration,
-    /// How long in-flight evaluations may take to finish after a shutdown request.
+    /// How long in-flight evaluations may take to finish after a shutdown request; the
+    /// worker leaves after it whatever still runs (the master gives those jobs to others).
     pub shutdown_grace: Duration,
+    /// What one evaluation may use on this machine.
+    pub limits: EvaluationLimits,
 }
 
 impl WorkerOptions {
@@ -52,7 +57,8 @@ impl WorkerOptions {
             prefix: quietwheel_protocol::keys::DEFAULT_PREFIX.into(),
             run: None,
             config_timeout: Duration::from_secs(10),
-            shutdown_grace: Duration::from_secs(30),
+            shutdown_grace: Duration::from_secs(2),
+            limits: EvaluationLimits::default(),
         }
     }
 
@@ -73,11 +79,30 @@ impl WorkerOptions {
                 self.prefetch
             );
         }
+        let mesh = EvaluationLimits::MESH_ELEMENTS;
+        if !mesh.contains(&self.limits.max_mesh_elements) {
+            anyhow::bail!(
+                "--max-mesh-elements must be between {} and {}, got {}",
+                mesh.start(),
+                mesh.end(),
+                self.limits.max_mesh_elements
+            );
+        }
         if let Some(run) = &self.run {
             RunKeys::new(&self.prefix, run)?;
         }
         quietwheel_protocol::keys::check_prefix(&self.prefix)?;
         Ok(())
+    }
+
+    /// Jobs held at once, queued and running: the credit granted in all.
+    pub fn max_outstanding(&self) -> u32 {
+        self.slots + self.prefetch
+    }
+
+    /// Most jobs taken in one batch.
+    pub fn max_batch(&self) -> u32 {
+        self.max_outstanding().min(MAX_BATCH as u32)
     }
 }
 
@@ -121,7 +146,33 @@ struct QueuedJob {
     epoch: u64,
     job: Job,
     arrived: Instant,
+    /// The run's count of jobs held (queued or running), released when it is answered.
+    held: Arc<AtomicUsize>,
 }
+
+impl Drop for QueuedJob {
+    fn drop(&mut self) {
+        self.held.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// Whether a job taken from the queue can start at once.
+enum Readiness {
+    Ready(Started),
+    /// It needs preparing first (an evaluator to build, a rejection to send).
+    NotYet(QueuedJob),
+}
+
+/// A job taken by a slot, its evaluator ready.
+struct Started {
+    queued: QueuedJob,
+    run: Arc<JoinedRun>,
+    evaluator: Arc<dyn Evaluator>,
+}
+
+/// How long a worker waits for a token of its own id to expire before it refuses the run
+/// (longer than Zenoh's default lease of 10 s).
+const DUPLICATE_ID_WAIT: Duration = Duration::from_secs(12);
 
 /// A run this worker serves; dropping it undeclares the token and the subscriber.
 struct JoinedRun {
@@ -134,6 +185,21 @@ struct JoinedRun {
 
 type EvaluatorCell = Arc<OnceCell<Arc<dyn Evaluator>>>;
 
+/// A job the worker does not take, answered `Rejected` by the refusal task.
+struct Refusal {
+    results_key: String,
+    job: Job,
+    reason: String,
+    /// Credit returned with the refusal: 1 for a job the master was granted credit for.
+    credit: u32,
+}
+
+/// Refusals waiting to be published at most; more are dropped (counted in the log).
+const MAX_PENDING_REFUSALS: usize = 4096;
+
+static MALFORMED_BATCHES: Throttle = Throttle::new(Duration::from_secs(10));
+static REFUSED_JOBS: Throttle = Throttle::new(Duration::from_secs(10));
+
 struct Shared {
     session: Session,
     options: WorkerOptions,
@@ -141,7 +207,7 @@ struct Shared {
     configs: Mutex<Vec<(ConfigHash, EvaluatorCell)>>,
     shutting_down: AtomicBool,
     queued: Arc<AtomicUsize>,
-    busy: AtomicUsize,
+    busy: Arc<AtomicUsize>,
     evaluated: AtomicU64,
 }
 
@@ -166,7 +232,7 @@ pub async fn run_worker(
         configs: Mutex::new(Vec::new()),
         shutting_down: AtomicBool::new(false),
         queued: Arc::new(AtomicUsize::new(0)),
-        busy: AtomicUsize::new(0),
+        busy: Arc::new(AtomicUsize::new(0)),
         evaluated: AtomicU64::new(0),
     });
 
@@ -175,17 +241,17 @@ pub async fn run_worker(
     for _ in 0..options.slots {
         let shared = shared.clone();
         let job_rx = job_rx.clone();
-        slots.push(tokio::spawn(async move {
-            loop {
-                let next = job_rx.lock().await.recv().await;
-                let Some(queued) = next else { break };
-                shared.queued.fetch_sub(1, Ordering::SeqCst);
-                shared.busy.fetch_add(1, Ordering::SeqCst);
-                shared.process(queued).await;
-                shared.busy.fetch_sub(1, Ordering::SeqCst);
-            }
-        }));
+        slots.push(tokio::spawn(async move { shared.serve_slot(job_rx).await }));
     }
+    let (refusal_tx, mut refusals) = mpsc::channel::<Refusal>(MAX_PENDING_REFUSALS);
+    let refusing = {
+        let shared = shared.clone();
+        tokio::spawn(async move {
+            while let Some(refusal) = refusals.recv().await {
+                shared.refuse(refusal).await;
+            }
+        })
+    };
 
     let (event_tx, mut events) = mpsc::unbounded_channel::<MasterEvent>();
     let prefix = options.prefix.clone();
@@ -217,7 +283,8 @@ pub async fn run_worker(
             event = events.recv() => match event {
                 Some(MasterEvent::Up(run)) => {
                     next_epoch += 1;
-                    if let Err(e) = shared.join(&run, next_epoch, job_tx.clone()).await {
+                    let channels = (job_tx.clone(), refusal_tx.clone());
+                    if let Err(e) = shared.join(&run, next_epoch, channels).await {
                         warn!(run = %run, "cannot join run: {e:#}");
                     }
                 }
@@ -243,6 +310,7 @@ pub async fn run_worker(
     for slot in &slots {
         slot.abort();
     }
+    refusing.abort();
     let runs: Vec<String> = shared.runs.lock().unwrap().keys().cloned().collect();
     for run in runs {
         shared.leave(&run);
@@ -260,7 +328,7 @@ impl Shared {
         &self,
         run: &str,
         epoch: u64,
-        job_tx: mpsc::UnboundedSender<QueuedJob>,
+        (job_tx, refusal_tx): (mpsc::UnboundedSender<QueuedJob>, mpsc::Sender<Refusal>),
     ) -> anyhow::Result<()> {
         if self.runs.lock().unwrap().contains_key(run) {
             return Ok(());
@@ -268,6 +336,7 @@ impl Shared {
         let worker = self.options.worker_id.clone();
         let keys = RunKeys::new(&self.options.prefix, run)?;
         let zerr = |what: &str, e: zenoh::Error| anyhow::anyhow!("{what}: {e}");
+        self.refuse_a_duplicate_id(&keys).await?;
 
         // Subscribe before announcing, so no job can arrive unheard.
         let run_id = run.to_string();
@@ -277,6 +346,11 @@ impl Shared {
             .callback({
                 let run_id = run_id.clone();
                 let queued = self.queued.clone();
+                // Credit is granted per run, so the bound on jobs held is per run too.
+                let held = Arc::new(AtomicUsize::new(0));
+                let results_key = keys.result(&worker);
+                let max_batch = self.options.max_batch() as usize;
+                let max_outstanding = self.options.max_outstanding() as usize;
                 move |sample| {
                     let bytes = sample.payload().to_bytes();
                     let batch = match decode::<JobBatch>(&bytes).and_then(|b| {
@@ -285,22 +359,54 @@ impl Shared {
                     }) {
                         Ok(batch) => batch,
                         Err(e) => {
-                            warn!(run = %run_id, "dropping a malformed job batch: {e}");
+                            MALFORMED_BATCHES
+                                .warn(|| format!("run {run_id}: dropping a malformed job batch: {e}"));
                             return;
                         }
                     };
+                    let refuse = |job: Job, reason: String, credit: u32| {
+                        let refusal = Refusal {
+                            results_key: results_key.clone(),
+                            job,
+                            reason,
+                            credit,
+                        };
+                        if refusal_tx.try_send(refusal).is_err() {
+                            REFUSED_JOBS.warn(|| {
+                                format!("run {run_id}: too many refusals pending, dropping one")
+                            });
+                        }
+                    };
+                    let oversized = batch.jobs.len() > max_batch;
                     let arrived = Instant::now();
                     for job in batch.jobs {
                         if job.run_id != run_id {
-                            warn!(run = %run_id, job_run = %job.run_id, "dropping a job of another run");
+                            REFUSED_JOBS.warn(|| {
+                                format!("run {run_id}: dropping a job of run {}", job.run_id)
+                            });
+                            continue;
+                        }
+                        if oversized {
+                            // The master spent a credit on each: return it with the refusal.
+                            refuse(job, format!("batch larger than the {max_batch} jobs this worker takes"), 1);
+                            continue;
+                        }
+                        if held.load(Ordering::SeqCst) >= max_outstanding {
+                            // Beyond the credit granted: nothing to return.
+                            REFUSED_JOBS.warn(|| {
+                                format!("run {run_id}: refusing jobs beyond the {max_outstanding} this worker holds")
+                            });
+                            refuse(job, format!("the worker already holds {max_outstanding} jobs"), 0);
                             continue;
                         }
                         queued.fetch_add(1, Ordering::SeqCst);
+                        held.fetch_add(1, Ordering::SeqCst);
                         let _ = job_tx.send(QueuedJob {
                             run: run_id.clone(),
                             epoch,
                             job,
                             arrived,
+                            held: held.clone(),
                         });
                     }
                 }
@@ -323,12 +429,14 @@ impl Shared {
             worker_id: worker.clone(),
             host: host_name(),
             slots: self.options.slots,
+            max_batch: self.options.max_batch(),
+            max_outstanding: self.options.max_outstanding(),
             software: env!("CARGO_PKG_VERSION").into(),
         };
         self.put(keys.hello(&worker), encode(&hello)).await?;
         let credit = Credit {
             worker_id: worker.clone(),
-            grant: self.options.slots + self.options.prefetch,
+            grant: self.options.max_outstanding(),
         };
         self.runs.lock().unwrap().insert(
             run.to_string(),
@@ -367,57 +475,181 @@ impl Shared {
             .cloned()
     }
 
-    async fn process(&self, queued: QueuedJob) {
+    /// One evaluation slot: takes jobs from the queue until it closes. A job counts as
+    /// started once its evaluator is ready and the master has been told; the next job at
+    /// hand is announced on the result of the one before, so a busy worker sends one
+    /// message per job.
+    async fn serve_slot(&self, jobs: Arc<tokio::sync::Mutex<mpsc::UnboundedReceiver<QueuedJob>>>) {
+        let mut carried: Option<Started> = None;
+        loop {
+            let started = match carried.take() {
+                Some(started) => started,
+                None => {
+                    let next = jobs.lock().await.recv().await;
+                    let Some(queued) = next else { break };
+                    self.take_from_queue();
+                    match self.prepare(queued).await {
+                        Some(started) => {
+                            self.announce_started(&started).await;
+                            started
+                        }
+                        None => continue,
+                    }
+                }
+            };
+            let (outcome, timings) = self.evaluate(&started).await;
+            // The next job at hand starts right away if its evaluator is ready.
+            let mut announced = Vec::new();
+            let mut fresh = None;
+            // Never wait for the queue here: another slot may hold it while it waits for a
+            // job, and this job's result must go out now.
+            let next = jobs
+                .try_lock()
+                .ok()
+                .and_then(|mut queue| queue.try_recv().ok());
+            if let Some(queued) = next {
+                self.take_from_queue();
+                match self.ready(queued) {
+                    Readiness::Ready(next) if next.run.epoch == started.run.epoch => {
+                        announced.push(next.queued.job.job_id);
+                        carried = Some(next);
+                    }
+                    Readiness::Ready(next) => fresh = Some(next.queued),
+                    Readiness::NotYet(queued) => fresh = Some(queued),
+                }
+            }
+            self.answer(
+                &started.run,
+                &started.queued,
+                ResultStatus::Evaluated(outcome),
+                timings,
+                announced,
+            )
+            .await;
+            if let Some(queued) = fresh
+                && let Some(next) = self.prepare(queued).await
+            {
+                self.announce_started(&next).await;
+                carried = Some(next);
+            }
+        }
+    }
+
+    /// A job leaves the queue for a slot (it stays outstanding until answered).
+    fn take_from_queue(&self) {
+        self.queued.fetch_sub(1, Ordering::SeqCst);
+        self.busy.fetch_add(1, Ordering::SeqCst);
+    }
+
+    /// The job with its run and a built evaluator, or `None` once it has been answered
+    /// (rejected: run left, shutting down, no config).
+    async fn prepare(&self, queued: QueuedJob) -> Option<Started> {
         let Some(run) = self.current_run(&queued) else {
             debug!(
                 job = queued.job.job_id,
                 "dropping a job of a run left since"
             );
-            return;
+            self.busy.fetch_sub(1, Ordering::SeqCst);
+            return None;
         };
-        let job = &queued.job;
-        let started = Instant::now();
-        let queued_us = (started - queued.arrived).as_micros() as u64;
-        let (status, evaluation_us) = if self.shutting_down.load(Ordering::SeqCst) {
-            (
-                ResultStatus::Rejected {
-                    reason: "worker shutting down".into(),
-                },
-                0,
-            )
+        let refusal = if self.shutting_down.load(Ordering::SeqCst) {
+            Err("worker shutting down".to_string())
         } else {
-            match self.evaluator_for(&run.keys, job.config_hash).await {
-                Err(reason) => (ResultStatus::Rejected { reason }, 0),
-                Ok(evaluator) => {
-                    let genome = job.genome.clone();
-                    let t0 = Instant::now();
-                    let outcome = tokio::task::spawn_blocking(move || {
-                        std::panic::catch_unwind(AssertUnwindSafe(|| evaluator.evaluate(&genome)))
-                    })
-                    .await;
-                    let us = t0.elapsed().as_micros() as u64;
-                    let outcome = match outcome {
-                        Ok(Ok(outcome)) => outcome,
-                        Ok(Err(panic)) => {
-                            let what = panic
-                                .downcast_ref::<&str>()
-                                .map(|s| s.to_string())
-                                .or_else(|| panic.downcast_ref::<String>().cloned())
-                                .unwrap_or_else(|| "unknown panic".into());
-                            quietwheel_core::Outcome::error(format!("evaluation panicked: {what}"))
-                        }
-                        Err(e) => {
-                            quietwheel_core::Outcome::error(format!("evaluation failed: {e}"))
-                        }
-                    };
-                    self.evaluated.fetch_add(1, Ordering::SeqCst);
-                    (ResultStatus::Evaluated(outcome), us)
-                }
-            }
+            self.evaluator_for(&run.keys, queued.job.config_hash).await
         };
+        match refusal {
+            Ok(evaluator) => Some(Started {
+                queued,
+                run,
+                evaluator,
+            }),
+            Err(reason) => {
+                let status = ResultStatus::Rejected { reason };
+                self.answer(&run, &queued, status, Timings::default(), Vec::new())
+                    .await;
+                None
+            }
+        }
+    }
+
+    /// The job ready to start now (its evaluator built, the run current, not shutting
+    /// down), or the job back when it is not.
+    fn ready(&self, queued: QueuedJob) -> Readiness {
+        if self.shutting_down.load(Ordering::SeqCst) {
+            return Readiness::NotYet(queued);
+        }
+        let Some(run) = self.current_run(&queued) else {
+            return Readiness::NotYet(queued);
+        };
+        let Some(evaluator) = self.built_evaluator(queued.job.config_hash) else {
+            return Readiness::NotYet(queued);
+        };
+        Readiness::Ready(Started {
+            queued,
+            run,
+            evaluator,
+        })
+    }
+
+    async fn announce_started(&self, started: &Started) {
+        let notice = JobsStarted {
+            run_id: started.run.keys.run().to_string(),
+            worker_id: self.options.worker_id.clone(),
+            job_ids: vec![started.queued.job.job_id],
+        };
+        let key = started.run.keys.started(&self.options.worker_id);
+        if let Err(e) = self.put(key, encode(&notice)).await {
+            warn!(
+                job = started.queued.job.job_id,
+                "cannot announce a job's start: {e:#}"
+            );
+        }
+    }
+
+    /// Runs the evaluation on a blocking thread; a panic becomes an error outcome.
+    async fn evaluate(&self, started: &Started) -> (quietwheel_core::Outcome, Timings) {
+        let evaluator = started.evaluator.clone();
+        let genome = started.queued.job.genome.clone();
+        let t0 = Instant::now();
+        let queued_us = (t0 - started.queued.arrived).as_micros() as u64;
+        let outcome = tokio::task::spawn_blocking(move || {
+            std::panic::catch_unwind(AssertUnwindSafe(|| evaluator.evaluate(&genome)))
+        })
+        .await;
+        let us = t0.elapsed().as_micros() as u64;
+        let outcome = match outcome {
+            Ok(Ok(outcome)) => outcome,
+            Ok(Err(panic)) => {
+                let what = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "unknown panic".into());
+                quietwheel_core::Outcome::error(format!("evaluation panicked: {what}"))
+            }
+            Err(e) => quietwheel_core::Outcome::error(format!("evaluation failed: {e}")),
+        };
+        self.evaluated.fetch_add(1, Ordering::SeqCst);
+        let timings = Timings {
+            queued_us,
+            evaluation_us: us,
+        };
+        (outcome, timings)
+    }
+
+    /// Publishes the answer to a job (which frees its place among the outstanding jobs).
+    async fn answer(
+        &self,
+        run: &JoinedRun,
+        queued: &QueuedJob,
+        status: ResultStatus,
+        timings: Timings,
+        started: Vec<u64>,
+    ) {
+        let job = &queued.job;
         // Credit only for the run's current epoch and while not shutting down: a result for
         // an earlier master of the run must not inflate the new master's credit count.
-        let still_current = self.current_run(&queued).is_some();
+        let still_current = self.current_run(queued).is_some();
         let credit = u32::from(still_current && !self.shutting_down.load(Ordering::SeqCst));
         let result = JobResult {
             run_id: run.keys.run().to_string(),
@@ -425,14 +657,63 @@ impl Shared {
             worker_id: self.options.worker_id.clone(),
             genome_digest: genome_digest(&job.genome),
             status,
-            timings: Timings {
-                queued_us,
-                evaluation_us,
-            },
+            timings,
             credit,
+            started,
         };
         if let Err(e) = run.results.put(encode(&result)).await {
             warn!(job = job.job_id, "cannot publish a result: {e}");
+        }
+        self.busy.fetch_sub(1, Ordering::SeqCst);
+    }
+
+    /// Answers a job the worker does not take.
+    async fn refuse(&self, refusal: Refusal) {
+        let result = JobResult {
+            run_id: refusal.job.run_id.clone(),
+            job_id: refusal.job.job_id,
+            worker_id: self.options.worker_id.clone(),
+            genome_digest: genome_digest(&refusal.job.genome),
+            status: ResultStatus::Rejected {
+                reason: refusal.reason,
+            },
+            timings: Timings::default(),
+            credit: refusal.credit,
+            started: Vec::new(),
+        };
+        if let Err(e) = self.put(refusal.results_key, encode(&result)).await {
+            REFUSED_JOBS.warn(|| format!("cannot publish a refusal: {e:#}"));
+        }
+    }
+
+    /// Refuses to serve a run under an id another live worker of that run already uses. A
+    /// token of the same id may also be a previous process's that died less than a Zenoh
+    /// lease ago: the check waits for such a token to expire before refusing.
+    async fn refuse_a_duplicate_id(&self, keys: &RunKeys) -> anyhow::Result<()> {
+        let worker = &self.options.worker_id;
+        let give_up = Instant::now() + DUPLICATE_ID_WAIT;
+        loop {
+            let replies = self
+                .session
+                .liveliness()
+                .get(keys.worker_token(worker))
+                .timeout(Duration::from_millis(300))
+                .await
+                .map_err(|e| anyhow::anyhow!("cannot look for workers with this id: {e}"))?;
+            let mut taken = false;
+            while let Ok(reply) = replies.recv_async().await {
+                taken |= reply.result().is_ok();
+            }
+            if !taken {
+                return Ok(());
+            }
+            if Instant::now() >= give_up {
+                anyhow::bail!(
+                    "another worker with id {worker:?} serves run {}: every worker needs its own --id (the default, host name with process id and a random suffix, is unique)",
+                    keys.run()
+                );
+            }
+            tokio::time::sleep(Duration::from_secs(1)).await;
         }
     }
 
@@ -460,6 +741,15 @@ impl Shared {
             .cloned()
     }
 
+    /// The evaluator of `hash` if it is already built.
+    fn built_evaluator(&self, hash: ConfigHash) -> Option<Arc<dyn Evaluator>> {
+        let configs = self.configs.lock().unwrap();
+        configs
+            .iter()
+            .find(|(h, _)| *h == hash)
+            .and_then(|(_, cell)| cell.get().cloned())
+    }
+
     async fn fetch_evaluator(
         &self,
         keys: &RunKeys,
@@ -476,9 +766,12 @@ impl Shared {
             let bytes = sample.payload().to_bytes();
             match decode::<ConfigReply>(&bytes).and_then(|r| r.verify().map(|_| r)) {
                 Ok(reply) if reply.hash == hash => {
-                    let built = tokio::task::spawn_blocking(move || reply.config.build_evaluator())
-                        .await
-                        .map_err(|e| format!("building the evaluator failed: {e}"))?;
+                    let limits = self.options.limits;
+                    let built = tokio::task::spawn_blocking(move || {
+                        reply.config.build_evaluator_with(limits)
+                    })
+                    .await
+                    .map_err(|e| format!("building the evaluator failed: {e}"))?;
                     return match built {
                         Ok(evaluator) => {
                             info!(config = %&hash.to_hex()[..12], "evaluator built");

@@ -9,8 +9,10 @@
 use crate::acoustics::roughness::RoughnessSpectrum;
 use crate::acoustics::track_noise::{Air, track_radiation};
 use crate::acoustics::wheel_noise::{RollingSetup, WheelNoise, wheel_noise};
+use crate::evaluation::EvaluationLimits;
 use crate::fe::material::Material;
 use crate::field::FieldError;
+use crate::mesh::estimated_elements;
 use crate::pipeline::wheel_section::WheelProblemConfig;
 use crate::track::table::TrackError;
 use crate::track::track_table;
@@ -18,11 +20,13 @@ use crate::wheel::fatigue::{FatigueResult, fatigue_check};
 use crate::wheel::modal::{Factorizations, ModalError, ModalSolution, Mode, WheelModel};
 use crate::wheel::section::{WheelError, WheelGenes, WheelSection};
 
-/// A checked wheel problem config and the material it implies.
+/// A checked wheel problem config, the material it implies and the limits of one
+/// evaluation.
 #[derive(Clone, Debug)]
 pub struct WheelAnalysis {
     config: WheelProblemConfig,
     material: Material,
+    limits: EvaluationLimits,
 }
 
 /// A design through its modal analysis: the model, its modes and the factorizations the
@@ -38,7 +42,34 @@ impl WheelAnalysis {
     pub fn new(config: WheelProblemConfig) -> Result<Self, FieldError> {
         config.validate()?;
         let material = config.material.unwrap_or_else(Material::steel);
-        Ok(Self { config, material })
+        Ok(Self {
+            config,
+            material,
+            limits: EvaluationLimits::default(),
+        })
+    }
+
+    /// The same analysis under other limits.
+    pub fn with_limits(self, limits: EvaluationLimits) -> Self {
+        Self { limits, ..self }
+    }
+
+    /// Elements the mesh of `section` is expected to have.
+    pub fn estimated_elements(&self, section: &WheelSection) -> usize {
+        let modal = &self.config.modal;
+        let boundary = section.outline.polygon(0.1 * modal.max_element_size);
+        let perimeter = (0..boundary.len())
+            .map(|k| {
+                let (a, b) = (boundary[k], boundary[(k + 1) % boundary.len()]);
+                (b.0 - a.0).hypot(b.1 - a.1)
+            })
+            .sum();
+        estimated_elements(
+            section.outline.properties().area,
+            perimeter,
+            modal.max_element_size,
+            modal.element_shape,
+        )
     }
 
     pub fn config(&self) -> &WheelProblemConfig {
@@ -59,8 +90,14 @@ impl WheelAnalysis {
         self.material.density * section.volume()
     }
 
-    /// Mesh and harmonic-independent matrices of `section`.
+    /// Mesh and harmonic-independent matrices of `section`; a mesh expected beyond the
+    /// element limit is refused before it is made.
     pub fn model(&self, section: &WheelSection) -> Result<WheelModel, ModalError> {
+        let estimated = self.estimated_elements(section);
+        let cap = self.limits.max_mesh_elements;
+        if estimated > cap {
+            return Err(ModalError::MeshTooLarge { estimated, cap });
+        }
         WheelModel::new(section, &self.material, &self.config.modal)
     }
 

@@ -18,9 +18,10 @@
 
 use crate::acoustics::roughness::RoughnessSpectrum;
 use crate::acoustics::wheel_noise::{RollingConfig, RollingSetup, WheelNoise};
-use crate::evaluation::{Evaluator, Objectives, Outcome};
+use crate::evaluation::{EvaluationLimits, Evaluator, Objectives, Outcome};
 use crate::fe::material::Material;
 use crate::field::FieldError;
+use crate::genome::GenomeSchema;
 use crate::pipeline::analysis::{ModalAnalysis, WheelAnalysis};
 use crate::track::{TimoshenkoTrack, TrackConfig, TrackModel};
 use crate::wheel::fatigue::FatigueConfig;
@@ -113,6 +114,42 @@ impl WheelProblemConfig {
     }
 }
 
+impl WheelProblemConfig {
+    /// The most elements a mesh of any design within the genes' bounds is expected to have:
+    /// the largest estimate over the corners and the centre of the bounds that give a
+    /// buildable wheel (the reference wheel if none does).
+    pub fn largest_mesh_estimate(&self, genes: &GenomeSchema) -> usize {
+        let Ok(analysis) = WheelAnalysis::new(self.clone()) else {
+            return 0;
+        };
+        let bounds: Vec<(f64, f64)> = genes.genes.iter().map(|g| (g.lower, g.upper)).collect();
+        let mut designs: Vec<Vec<f64>> = vec![WheelGenes::REFERENCE.to_genome().to_vec()];
+        if bounds.len() == 4 {
+            designs.push(bounds.iter().map(|(l, u)| 0.5 * (l + u)).collect());
+            for corner in 0..16 {
+                designs.push(
+                    (0..4)
+                        .map(|k| {
+                            if corner >> k & 1 == 1 {
+                                bounds[k].1
+                            } else {
+                                bounds[k].0
+                            }
+                        })
+                        .collect(),
+                );
+            }
+        }
+        designs
+            .iter()
+            .filter_map(|genome| WheelGenes::from_genome(genome).ok())
+            .filter_map(|genes| analysis.section(&genes).ok())
+            .map(|section| analysis.estimated_elements(&section))
+            .max()
+            .unwrap_or(0)
+    }
+}
+
 /// The objectives of a feasible wheel design, named where they are produced.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WheelObjectives {
@@ -150,8 +187,8 @@ pub struct WheelSectionEvaluator {
 impl WheelSectionEvaluator {
     /// Builds the candidate-independent parts (track table, radiation forms, roughness
     /// lines); errors name the field within the problem's table.
-    pub fn new(config: WheelProblemConfig) -> Result<Self, FieldError> {
-        let analysis = WheelAnalysis::new(config)?;
+    pub fn new(config: WheelProblemConfig, limits: EvaluationLimits) -> Result<Self, FieldError> {
+        let analysis = WheelAnalysis::new(config)?.with_limits(limits);
         let rolling = analysis.rolling_setup(&analysis.config().grid())?;
         Ok(Self { analysis, rolling })
     }
@@ -315,7 +352,48 @@ mod tests {
     }
 
     fn coarse() -> WheelSectionEvaluator {
-        WheelSectionEvaluator::new(coarse_config()).unwrap()
+        WheelSectionEvaluator::new(coarse_config(), EvaluationLimits::default()).unwrap()
+    }
+
+    #[test]
+    fn a_mesh_over_the_element_cap_is_an_error_before_it_is_made() {
+        let config = coarse_config();
+        let reference = WheelGenes::REFERENCE.to_genome();
+        let analysis = WheelAnalysis::new(config.clone()).unwrap();
+        let section = analysis.section(&WheelGenes::REFERENCE).unwrap();
+        let estimated = analysis.estimated_elements(&section);
+        let actual = analysis.model(&section).unwrap().mesh().elements.len();
+        // The estimate is a slight overestimate of the mesh the analysis makes.
+        assert!(
+            estimated >= actual && 10 * estimated < 13 * actual,
+            "{estimated} vs {actual}"
+        );
+        let capped = EvaluationLimits {
+            max_mesh_elements: actual / 2,
+        };
+        let evaluator = WheelSectionEvaluator::new(config.clone(), capped).unwrap();
+        match evaluator.evaluate(&reference) {
+            Outcome::Error { message } => {
+                assert!(message.contains("--max-mesh-elements"), "{message}")
+            }
+            other => panic!("{other:?}"),
+        }
+        // Over the genes' bounds the largest design needs at least the reference's mesh.
+        let genes = GenomeSchema::new(
+            ["x1", "x2", "x3", "x4"]
+                .iter()
+                .zip([(0.40, 0.50), (0.0364, 0.0484), (-0.1, 0.1), (-0.27, 0.27)])
+                .map(|(name, (lower, upper))| crate::genome::GeneSpec {
+                    name: name.to_string(),
+                    lower,
+                    upper,
+                    integer: false,
+                    active_when: None,
+                })
+                .collect(),
+        )
+        .unwrap();
+        assert!(config.largest_mesh_estimate(&genes) >= estimated);
     }
 
     #[test]
@@ -373,7 +451,7 @@ mod tests {
     fn a_wheel_over_the_permissible_range_is_infeasible() {
         let mut config = coarse_config();
         config.fatigue.permissible_range = 200e6;
-        let evaluator = WheelSectionEvaluator::new(config).unwrap();
+        let evaluator = WheelSectionEvaluator::new(config, EvaluationLimits::default()).unwrap();
         match evaluator.evaluate(&WheelGenes::REFERENCE.to_genome()) {
             Outcome::Infeasible { reason, margin, .. } => {
                 assert!(reason.starts_with("EN 13979-1"), "{reason}");

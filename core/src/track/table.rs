@@ -44,7 +44,7 @@ pub enum TrackModel {
 /// Why a track table could not be computed.
 #[derive(Debug, thiserror::Error)]
 pub enum TrackError {
-    #[error("{0}")]
+    #[error(transparent)]
     Config(#[from] FieldError),
     #[error("{0}")]
     Validity(#[from] BeyondValidityLimit),

@@ -247,6 +247,10 @@ impl StageTimings {
 pub enum ModalError {
     #[error("{0}")]
     Options(FieldError),
+    #[error(
+        "the mesh would have about {estimated} elements, more than the {cap} allowed per evaluation (a worker's --max-mesh-elements, a run's dispatch.max_mesh_elements); use larger elements (modal.max_element_size)"
+    )]
+    MeshTooLarge { estimated: usize, cap: usize },
     #[error("meshing the section failed: {0}")]
     Mesh(#[from] MeshError),
     #[error("sparse solver: {0}")]
