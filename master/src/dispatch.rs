@@ -180,130 +180,58 @@ impl Dispatcher {
                 .map_err(zerr("cannot watch worker tokens"))?,
         );
 
-        let k = keys.clone();
-        let t = tx.clone();
         subscribers.push(
-            session
-                .declare_subscriber(keys.all_hellos())
-                .callback(move |sample| {
-                    let worker = k.leaf("hello", sample.key_expr().as_str());
-                    let event = match (worker, decode::<WorkerHello>(&sample.payload().to_bytes()))
-                    {
-                        (Some(w), Ok(hello))
-                            if hello.worker_id == w && hello.validate().is_ok() =>
-                        {
-                            Event::Hello(hello)
-                        }
-                        (Some(_), Ok(hello)) if hello.validate().is_err() => {
-                            BAD_MESSAGES.warn(|| {
-                                format!(
-                                    "dropping a worker announcement with impossible limits from {}",
-                                    hello.worker_id
-                                )
-                            });
-                            Event::Malformed
-                        }
-                        (_, Err(e)) => {
-                            BAD_MESSAGES
-                                .warn(|| format!("dropping a malformed worker announcement: {e}"));
-                            Event::Malformed
-                        }
-                        _ => {
-                            BAD_MESSAGES.warn(|| {
-                                "dropping a worker announcement whose id does not match its key"
-                                    .into()
-                            });
-                            Event::Malformed
-                        }
-                    };
-                    let _ = t.send(event);
-                })
-                .await
-                .map_err(zerr("cannot subscribe to announcements"))?,
+            subscribe(
+                &session,
+                &keys,
+                "hello",
+                "worker announcement",
+                &tx,
+                |_, w, hello: WorkerHello| {
+                    (hello.worker_id == w && hello.validate().is_ok())
+                        .then_some(Event::Hello(hello))
+                },
+            )
+            .await?,
         );
-
-        let k = keys.clone();
-        let t = tx.clone();
         subscribers.push(
-            session
-                .declare_subscriber(keys.all_credits())
-                .callback(move |sample| {
-                    let worker = k.leaf("credit", sample.key_expr().as_str());
-                    let event = match (worker, decode::<Credit>(&sample.payload().to_bytes())) {
-                        (Some(w), Ok(credit)) if credit.worker_id == w => Event::Credit(credit),
-                        (_, Err(e)) => {
-                            BAD_MESSAGES.warn(|| format!("dropping a malformed credit: {e}"));
-                            Event::Malformed
-                        }
-                        _ => {
-                            BAD_MESSAGES.warn(|| {
-                                "dropping a credit whose worker id does not match its key".into()
-                            });
-                            Event::Malformed
-                        }
-                    };
-                    let _ = t.send(event);
-                })
-                .await
-                .map_err(zerr("cannot subscribe to credits"))?,
+            subscribe(
+                &session,
+                &keys,
+                "credit",
+                "credit",
+                &tx,
+                |_, w, credit: Credit| (credit.worker_id == w).then_some(Event::Credit(credit)),
+            )
+            .await?,
         );
-
-        let k = keys.clone();
-        let t = tx.clone();
         subscribers.push(
-            session
-                .declare_subscriber(keys.all_results())
-                .callback(move |sample| {
-                    let arrived = Instant::now();
-                    let worker = k.leaf("result", sample.key_expr().as_str());
-                    let event = match (worker, decode::<JobResult>(&sample.payload().to_bytes())) {
-                        (Some(w), Ok(result))
-                            if result.worker_id == w && result.run_id == k.run() =>
-                        {
-                            Event::Result(Box::new(result), arrived)
-                        }
-                        (_, Err(e)) => {
-                            BAD_MESSAGES.warn(|| format!("dropping a malformed result: {e}"));
-                            Event::Malformed
-                        }
-                        _ => {
-                            BAD_MESSAGES.warn(|| {
-                                "dropping a result whose worker or run does not match its key"
-                                    .into()
-                            });
-                            Event::Malformed
-                        }
-                    };
-                    let _ = t.send(event);
-                })
-                .await
-                .map_err(zerr("cannot subscribe to results"))?,
+            subscribe(
+                &session,
+                &keys,
+                "result",
+                "result",
+                &tx,
+                |k, w, result: JobResult| {
+                    (result.worker_id == w && result.run_id == k.run())
+                        .then(|| Event::Result(Box::new(result), Instant::now()))
+                },
+            )
+            .await?,
         );
-
-        let k = keys.clone();
-        let t = tx.clone();
         subscribers.push(
-            session
-                .declare_subscriber(keys.all_started())
-                .callback(move |sample| {
-                    let worker = k.leaf("started", sample.key_expr().as_str());
-                    let event = match (worker, decode::<JobsStarted>(&sample.payload().to_bytes())) {
-                        (Some(w), Ok(notice)) if notice.worker_id == w && notice.run_id == k.run() => {
-                            Event::Started(notice)
-                        }
-                        (_, Err(e)) => {
-                            BAD_MESSAGES.warn(|| format!("dropping a malformed start notice: {e}"));
-                            Event::Malformed
-                        }
-                        _ => {
-                            BAD_MESSAGES.warn(|| "dropping a start notice whose worker or run does not match its key".into());
-                            Event::Malformed
-                        }
-                    };
-                    let _ = t.send(event);
-                })
-                .await
-                .map_err(zerr("cannot subscribe to start notices"))?,
+            subscribe(
+                &session,
+                &keys,
+                "started",
+                "start notice",
+                &tx,
+                |k, w, notice: JobsStarted| {
+                    (notice.worker_id == w && notice.run_id == k.run())
+                        .then_some(Event::Started(notice))
+                },
+            )
+            .await?,
         );
 
         let configs: Arc<Mutex<HashMap<ConfigHash, Vec<u8>>>> = Arc::default();
@@ -954,6 +882,50 @@ fn split_batches(jobs: Vec<Job>, max_batch: usize) -> Vec<JobBatch> {
         batches.push(JobBatch { jobs: current });
     }
     batches
+}
+
+/// Subscribes to `<run>/<kind>/*`: each payload is decoded as `M` and turned into an event
+/// by `accept` (given the run's keys and the worker id of the key), or dropped and counted
+/// as malformed, with a rate-limited warning, when it does not decode or `accept` refuses
+/// it (ids that do not match the key, impossible contents).
+async fn subscribe<M: WireMessage + Send + 'static>(
+    session: &Session,
+    keys: &RunKeys,
+    kind: &'static str,
+    what: &'static str,
+    events: &mpsc::UnboundedSender<Event>,
+    accept: impl Fn(&RunKeys, &str, M) -> Option<Event> + Send + Sync + 'static,
+) -> anyhow::Result<Subscriber<()>> {
+    let (k, tx) = (keys.clone(), events.clone());
+    session
+        .declare_subscriber(format!("{}/{kind}/*", keys.base()))
+        .callback(move |sample| {
+            let worker = k.leaf(kind, sample.key_expr().as_str());
+            let event = match (worker, decode::<M>(&sample.payload().to_bytes())) {
+                (Some(w), Ok(message)) => accept(&k, w, message).unwrap_or_else(|| {
+                    BAD_MESSAGES.warn(|| {
+                        format!(
+                            "dropping a {what} whose contents do not match its key {}",
+                            sample.key_expr()
+                        )
+                    });
+                    Event::Malformed
+                }),
+                (None, _) => {
+                    BAD_MESSAGES.warn(|| {
+                        format!("dropping a {what} on an invalid key {}", sample.key_expr())
+                    });
+                    Event::Malformed
+                }
+                (_, Err(e)) => {
+                    BAD_MESSAGES.warn(|| format!("dropping a malformed {what}: {e}"));
+                    Event::Malformed
+                }
+            };
+            let _ = tx.send(event);
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("cannot subscribe to {kind} messages: {e}"))
 }
 
 /// A feasible outcome with a non-finite objective cannot be ranked: record it as an error.

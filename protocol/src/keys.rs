@@ -76,6 +76,11 @@ impl RunKeys {
         &self.run
     }
 
+    /// `<prefix>/v<version>/<run>`: every key of the run lies under it.
+    pub fn base(&self) -> &str {
+        &self.base
+    }
+
     pub fn master_token(&self) -> String {
         format!("{}/master", self.base)
     }
@@ -92,16 +97,8 @@ impl RunKeys {
         format!("{}/hello/{worker}", self.base)
     }
 
-    pub fn all_hellos(&self) -> String {
-        format!("{}/hello/*", self.base)
-    }
-
     pub fn credit(&self, worker: &str) -> String {
         format!("{}/credit/{worker}", self.base)
-    }
-
-    pub fn all_credits(&self) -> String {
-        format!("{}/credit/*", self.base)
     }
 
     pub fn jobs(&self, worker: &str) -> String {
@@ -112,16 +109,8 @@ impl RunKeys {
         format!("{}/result/{worker}", self.base)
     }
 
-    pub fn all_results(&self) -> String {
-        format!("{}/result/*", self.base)
-    }
-
     pub fn started(&self, worker: &str) -> String {
         format!("{}/started/{worker}", self.base)
-    }
-
-    pub fn all_started(&self) -> String {
-        format!("{}/started/*", self.base)
     }
 
     pub fn config(&self, hash: &ConfigHash) -> String {
