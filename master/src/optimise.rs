@@ -95,6 +95,7 @@ impl Optimisation {
             history: Vec::new(),
             best: None,
             stopped: None,
+            log: None,
         };
         store.save_checkpoint(&checkpoint)?;
         Ok(Self::assemble(config, store, checkpoint, HashMap::new()))
@@ -115,8 +116,11 @@ impl Optimisation {
             );
         }
         let schema = evaluation.genes.clone();
+        let records = store.load_evaluations(checkpoint.log.as_ref())?;
+        check_checkpoint(&checkpoint, &config, &records)
+            .map_err(|e| anyhow::anyhow!("checkpoint.json does not fit this run: {e}"))?;
         let mut cache = HashMap::new();
-        for record in store.load_evaluations()? {
+        for record in records {
             let genome: Vec<f64> = record.genome.iter().map(|g| g.unwrap_or(0.0)).collect();
             let mut key = schema.design_key(&genome);
             // Inactive genes were written blank: restore their marker.
@@ -405,6 +409,104 @@ fn check_objective_count(outcome: Outcome, expected: usize) -> Outcome {
     }
 }
 
+/// Checks a checkpoint against the run's config and its evaluation log: the seed, the
+/// population (size, genome lengths, genes within their bounds, integer genes whole), the
+/// history (one record per scored generation, in order, the best-so-far never rising) and
+/// the best design (the history's best, and a feasible row of the log with that genome
+/// and objective value).
+pub fn check_checkpoint(
+    checkpoint: &Checkpoint,
+    config: &RunConfig,
+    records: &[EvaluationRecord],
+) -> Result<()> {
+    let genes = &config.genes;
+    if checkpoint.seed != config.run.seed {
+        bail!(
+            "seed {} differs from run.toml's {}",
+            checkpoint.seed,
+            config.run.seed
+        );
+    }
+    if checkpoint.population.len() != config.ga.population {
+        bail!(
+            "a population of {} for ga.population = {}",
+            checkpoint.population.len(),
+            config.ga.population
+        );
+    }
+    for (i, genome) in checkpoint.population.iter().enumerate() {
+        if genome.len() != genes.len() {
+            bail!(
+                "individual {i} has {} genes, the run has {}",
+                genome.len(),
+                genes.len()
+            );
+        }
+        for (gene, &value) in genes.iter().zip(genome) {
+            let whole = !gene.integer || value.fract() == 0.0;
+            if !(value >= gene.lower && value <= gene.upper && whole) {
+                bail!(
+                    "individual {i}: gene {} = {value} outside its bounds [{}, {}]{}",
+                    gene.name,
+                    gene.lower,
+                    gene.upper,
+                    if gene.integer { " or not whole" } else { "" }
+                );
+            }
+        }
+    }
+    let scored = checkpoint.history.len();
+    let expected = checkpoint.generation as usize + usize::from(checkpoint.stopped.is_some());
+    if scored != expected {
+        bail!(
+            "generation {} with {scored} scored generations in its history",
+            checkpoint.generation
+        );
+    }
+    let mut best_so_far: Option<f64> = None;
+    for (g, record) in checkpoint.history.iter().enumerate() {
+        if record.generation as usize != g {
+            bail!("history entry {g} is for generation {}", record.generation);
+        }
+        if let (Some(before), Some(now)) = (best_so_far, record.best_objective)
+            && now > before
+        {
+            bail!("the best objective rises from {before} to {now} in generation {g}");
+        }
+        if record.best_objective.is_none() && best_so_far.is_some() {
+            bail!("generation {g} lost the best objective");
+        }
+        best_so_far = record.best_objective;
+    }
+    let objective = config.objective_index();
+    match (&checkpoint.best, best_so_far) {
+        (None, None) => Ok(()),
+        (Some(best), Some(value)) if best.objective.to_bits() == value.to_bits() => {
+            let logged = records.iter().any(|r| {
+                r.generation == best.generation
+                    && r.genome
+                        .iter()
+                        .zip(&best.genome)
+                        .all(|(g, b)| g.is_none_or(|g| g.to_bits() == b.to_bits()))
+                    && matches!(&r.outcome, Outcome::Feasible { objectives, .. }
+                        if objectives.get(objective).is_some_and(|v| v.to_bits() == value.to_bits()))
+            });
+            if logged {
+                Ok(())
+            } else {
+                bail!(
+                    "its best design (objective {value}, generation {}) is not among the logged evaluations",
+                    best.generation
+                )
+            }
+        }
+        (best, value) => bail!(
+            "its best design ({:?}) is not the history's best objective ({value:?})",
+            best.as_ref().map(|b| b.objective)
+        ),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -426,7 +528,15 @@ mod tests {
         assert!(population[2..].iter().all(|g| run.schema.check(g).is_ok()));
         // A resumed run continues from the same state.
         let resumed = Optimisation::resume(&dir.join("run")).unwrap();
-        assert_eq!(resumed.checkpoint, run.checkpoint);
+        let sealed = resumed.checkpoint.log.clone();
+        assert!(sealed.is_some(), "the checkpoint records the log");
+        assert_eq!(
+            Checkpoint {
+                log: None,
+                ..resumed.checkpoint
+            },
+            run.checkpoint
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

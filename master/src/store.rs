@@ -4,18 +4,20 @@
 //! |---|---|
 //! | `run.toml` | the run config, as used |
 //! | `run.json` | run id, config hash, objective and gene names, program version |
-//! | `evaluations.csv` | every evaluation once: generation, index, job id, status, all objective values, constraint margin, genes (blank when inactive), worker, times, reason, diagnostics (JSON) |
+//! | `evaluations.csv` | every evaluation once: generation, index, job id, status, all objective values, constraint margin, genes (blank when inactive), worker, times, reason, diagnostics (JSON), checksum of the row |
 //! | `generations.csv` | convergence history, one row per generation |
 //! | `best.json` | best feasible design so far and why the run stopped |
-//! | `checkpoint.json` | the state a resumed run continues from |
+//! | `checkpoint.json` | the state a resumed run continues from, with the log's length and digest |
 //!
 //! CSV plus JSON rather than an embedded database: the users are acoustics engineers who
 //! read results in MATLAB, Python or a spreadsheet, the evaluation log is append-only (one
 //! line per result, written with a single `write`), and nothing needs a C library. Each
 //! result is written the moment it arrives, so a crash of the master loses no computed
 //! result; the log is synced to disk with every checkpoint. A line cut short by a power
-//! failure is detected and removed when the run is resumed. Checkpoints and the other JSON
-//! files are replaced atomically (write, sync, rename).
+//! failure is detected and removed when the run is resumed; any other damage (a row whose
+//! checksum does not match, a log shorter than or different from the one the checkpoint
+//! sealed) is refused with the file and line. Checkpoints and the other JSON files are
+//! replaced atomically (write, sync, rename).
 
 use crate::config::RunConfig;
 use anyhow::{Context, Result, bail};
@@ -117,7 +119,50 @@ pub struct Checkpoint {
     pub history: Vec<GenerationRecord>,
     pub best: Option<BestDesign>,
     pub stopped: Option<StopReason>,
+    /// The evaluation log as it was when this checkpoint was written (absent in
+    /// checkpoints of runs from before the seal): resume refuses a log that is shorter or
+    /// differs in those bytes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub log: Option<LogSeal>,
 }
+
+/// Length and digest of the evaluation log's first `bytes` bytes.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LogSeal {
+    pub bytes: u64,
+    /// 64-bit FNV-1a of those bytes, 16 hex digits.
+    pub digest: String,
+}
+
+/// 64-bit FNV-1a, fed as bytes arrive: the rows' checksums and the log's seal.
+#[derive(Clone, Copy, Debug)]
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+
+    fn update(&mut self, bytes: &[u8]) {
+        for &byte in bytes {
+            self.0 ^= u64::from(byte);
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+
+    fn of(bytes: &[u8]) -> Self {
+        let mut hash = Self::new();
+        hash.update(bytes);
+        hash
+    }
+
+    fn hex(self) -> String {
+        format!("{:016x}", self.0)
+    }
+}
+
+/// The last column of a checksummed evaluation log: FNV-1a of the rest of the row.
+const CHECKSUM: &str = "checksum";
 
 /// `best.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -161,6 +206,11 @@ pub struct RunStore {
     dir: PathBuf,
     meta: RunMeta,
     evaluations: File,
+    /// Whether rows end with a checksum (every run since the column exists).
+    checksummed: bool,
+    /// Bytes of the log and their running digest, for the checkpoint's seal.
+    log_bytes: u64,
+    log_digest: Fnv,
 }
 
 impl RunStore {
@@ -184,11 +234,15 @@ impl RunStore {
             .create_new(true)
             .append(true)
             .open(dir.join(EVALUATIONS))?;
-        evaluations.write_all(Self::header(&meta).as_bytes())?;
+        let header = Self::header(&meta, true);
+        evaluations.write_all(header.as_bytes())?;
         Ok(Self {
             dir: dir.to_path_buf(),
             meta,
             evaluations,
+            checksummed: true,
+            log_bytes: header.len() as u64,
+            log_digest: Fnv::of(header.as_bytes()),
         })
     }
 
@@ -208,11 +262,20 @@ impl RunStore {
             .append(true)
             .open(dir.join(EVALUATIONS))
             .context("cannot open evaluations.csv")?;
+        let bytes = std::fs::read(dir.join(EVALUATIONS)).context("cannot read evaluations.csv")?;
+        let first_line = bytes.split(|&b| b == b'\n').next().unwrap_or_default();
+        if bytes.is_empty() {
+            bail!("evaluations.csv is empty: not even its header is left (the run's log is lost)");
+        }
+        let checksummed = first_line.ends_with(format!(",{CHECKSUM}").as_bytes());
         Ok((
             Self {
                 dir: dir.to_path_buf(),
                 meta,
                 evaluations,
+                checksummed,
+                log_bytes: bytes.len() as u64,
+                log_digest: Fnv::of(&bytes),
             },
             config,
         ))
@@ -222,7 +285,7 @@ impl RunStore {
         &self.meta
     }
 
-    fn header(meta: &RunMeta) -> String {
+    fn header(meta: &RunMeta, checksummed: bool) -> String {
         let mut columns: Vec<String> = ["generation", "index", "job_id", "status"]
             .iter()
             .map(|s| s.to_string())
@@ -240,6 +303,9 @@ impl RunStore {
             "diagnostics",
         ] {
             columns.push(c.into());
+        }
+        if checksummed {
+            columns.push(CHECKSUM.into());
         }
         let mut writer = csv::Writer::from_writer(Vec::new());
         writer.write_record(&columns).expect("in memory");
@@ -302,58 +368,97 @@ impl RunStore {
         row.push(diagnostics);
         let mut writer = csv::Writer::from_writer(Vec::with_capacity(256));
         writer.write_record(&row)?;
-        let line = writer.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+        let mut line = writer.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+        if self.checksummed {
+            line.pop(); // the line end, after the checksum
+            let checksum = Fnv::of(&line).hex();
+            line.extend_from_slice(format!(",{checksum}\n").as_bytes());
+        }
         self.evaluations
             .write_all(&line)
             .context("cannot append to evaluations.csv")?;
+        self.log_bytes += line.len() as u64;
+        self.log_digest.update(&line);
         Ok(())
     }
 
-    /// Reads every recorded evaluation. A damaged last line (a write cut by a power
-    /// failure) is removed from the file; damage anywhere else is an error.
-    pub fn load_evaluations(&mut self) -> Result<Vec<EvaluationRecord>> {
+    /// The log as it is now, for a checkpoint.
+    fn seal(&self) -> LogSeal {
+        LogSeal {
+            bytes: self.log_bytes,
+            digest: self.log_digest.hex(),
+        }
+    }
+
+    /// Reads every recorded evaluation, checking each row's checksum, and, given the
+    /// checkpoint's seal, that the log still holds what it held then. A last line without
+    /// its line end (a write cut short by a crash or a power failure) is removed; any other
+    /// damage is an error naming the line.
+    pub fn load_evaluations(&mut self, seal: Option<&LogSeal>) -> Result<Vec<EvaluationRecord>> {
         let path = self.dir.join(EVALUATIONS);
         let bytes = std::fs::read(&path).context("cannot read evaluations.csv")?;
         let n_obj = self.meta.objective_names.len();
         let n_genes = self.meta.gene_names.len();
-        let expected_columns = 4 + n_obj + 1 + n_genes + 7;
+        let expected_columns = 4 + n_obj + 1 + n_genes + 7 + usize::from(self.checksummed);
+        let header = Self::header(&self.meta, self.checksummed);
+        if !bytes.starts_with(header.as_bytes()) {
+            bail!("evaluations.csv line 1: the header is not this run's");
+        }
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(true)
             .flexible(true)
             .from_reader(bytes.as_slice());
         let mut records = Vec::new();
-        let mut good_end = reader
-            .position()
-            .byte()
-            .max(Self::header(&self.meta).len() as u64);
+        let mut good_end = header.len() as u64;
         let mut raw = csv::StringRecord::new();
         loop {
             let read = reader.read_record(&mut raw);
-            let at_end_of_file = reader.position().byte() as usize >= bytes.len();
-            let parsed = match read {
-                Ok(false) => break,
-                Ok(true) => parse_record(&raw, n_obj, n_genes, expected_columns),
-                Err(e) => Err(anyhow::anyhow!("{e}")),
-            };
-            let complete_line = bytes[..reader.position().byte() as usize].ends_with(b"\n");
+            let start = raw
+                .position()
+                .map_or(good_end as usize, |p| p.byte() as usize);
+            let end = reader.position().byte() as usize;
+            let line = raw.position().map_or(0, |p| p.line());
+            if matches!(read, Ok(false)) {
+                break;
+            }
+            if !bytes[..end].ends_with(b"\n") {
+                // The last write was cut short: nothing after it, no line end.
+                tracing::warn!(
+                    "removing a damaged last line from evaluations.csv (line {line}: a write was cut short)"
+                );
+                self.evaluations.set_len(good_end)?;
+                self.evaluations.seek(SeekFrom::End(0))?;
+                break;
+            }
+            let parsed = read.map_err(|e| anyhow::anyhow!("{e}")).and_then(|_| {
+                if self.checksummed {
+                    verify_checksum(&bytes[start..end])?;
+                }
+                parse_record(&raw, n_obj, n_genes, expected_columns)
+            });
             match parsed {
-                Ok(record) if complete_line => {
+                Ok(record) => {
                     records.push(record);
-                    good_end = reader.position().byte();
+                    good_end = end as u64;
                 }
-                Ok(_) | Err(_) if at_end_of_file => {
-                    tracing::warn!(
-                        "removing a damaged last line from evaluations.csv (a write was cut short)"
-                    );
-                    self.evaluations.set_len(good_end)?;
-                    self.evaluations.seek(SeekFrom::End(0))?;
-                    break;
-                }
-                Ok(_) => bail!("evaluations.csv has a line without its end before the last one"),
-                Err(e) => bail!(
-                    "evaluations.csv is damaged at line {}: {e}",
-                    raw.position().map(|p| p.line()).unwrap_or(0)
-                ),
+                Err(e) => bail!("evaluations.csv line {line} is damaged: {e:#}"),
+            }
+        }
+        let kept = &bytes[..good_end as usize];
+        self.log_bytes = good_end;
+        self.log_digest = Fnv::of(kept);
+        if let Some(seal) = seal {
+            if good_end < seal.bytes {
+                bail!(
+                    "evaluations.csv holds {good_end} bytes, checkpoint.json was written when it held {}: rows the checkpoint relies on are missing",
+                    seal.bytes
+                );
+            }
+            if Fnv::of(&kept[..seal.bytes as usize]).hex() != seal.digest {
+                bail!(
+                    "evaluations.csv differs, in its first {} bytes, from the log checkpoint.json was written with",
+                    seal.bytes
+                );
             }
         }
         Ok(records)
@@ -375,7 +480,11 @@ impl RunStore {
             stopped: checkpoint.stopped.clone(),
         };
         write_atomic(&self.dir, BEST, &json(&best))?;
-        write_atomic(&self.dir, CHECKPOINT, &json(checkpoint))
+        let sealed = Checkpoint {
+            log: Some(self.seal()),
+            ..checkpoint.clone()
+        };
+        write_atomic(&self.dir, CHECKPOINT, &json(&sealed))
     }
 
     pub fn load_checkpoint(&self) -> Result<Checkpoint> {
@@ -389,6 +498,24 @@ impl RunStore {
         }
         Ok(checkpoint)
     }
+}
+
+/// Checks a checksummed row (its bytes with the line end): the last field is the FNV-1a
+/// of everything before its comma.
+fn verify_checksum(line: &[u8]) -> Result<()> {
+    let line = line.strip_suffix(b"\n").unwrap_or(line);
+    let line = line.strip_suffix(b"\r").unwrap_or(line);
+    let comma = line
+        .iter()
+        .rposition(|&b| b == b',')
+        .context("a row without its checksum")?;
+    let (payload, checksum) = (&line[..comma], &line[comma + 1..]);
+    if Fnv::of(payload).hex().as_bytes() != checksum {
+        bail!(
+            "its checksum does not match its contents (the row was changed after it was written)"
+        );
+    }
+    Ok(())
 }
 
 fn parse_opt(text: &str) -> Result<Option<f64>> {
@@ -463,7 +590,6 @@ fn parse_record(
     })
 }
 
-/// The convergence history as CSV.
 /// How the run's evaluations ended, grouped: `feasible`, or the status with the kind of
 /// reason (its text up to the first number or colon), most frequent first.
 pub fn outcome_reasons(dir: &Path) -> Result<Vec<(String, usize)>> {
@@ -495,6 +621,7 @@ pub fn outcome_reasons(dir: &Path) -> Result<Vec<(String, usize)>> {
     Ok(counted)
 }
 
+/// The convergence history as CSV.
 pub fn history_csv(history: &[GenerationRecord]) -> String {
     let mut text = String::from(
         "generation,best_objective,generation_best,mean_objective,feasible,infeasible,errors,evaluated,reused,restarted,stall_change,wall_s\n",
@@ -595,16 +722,16 @@ mod tests {
         for r in &records {
             store.append_evaluation(r).unwrap();
         }
-        assert_eq!(store.load_evaluations().unwrap(), records);
+        assert_eq!(store.load_evaluations(None).unwrap(), records);
         // Simulate a write cut short.
         let path = dir.join(EVALUATIONS);
         let mut f = OpenOptions::new().append(true).open(&path).unwrap();
         f.write_all(b"2,3,99,feasi").unwrap();
         drop(f);
         let (mut store, _) = RunStore::open(&dir).unwrap();
-        assert_eq!(store.load_evaluations().unwrap(), records);
+        assert_eq!(store.load_evaluations(None).unwrap(), records);
         store.append_evaluation(&records[0]).unwrap();
-        assert_eq!(store.load_evaluations().unwrap().len(), 4);
+        assert_eq!(store.load_evaluations(None).unwrap().len(), 4);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -622,7 +749,7 @@ mod tests {
                 },
             ))
             .unwrap();
-        let back = store.load_evaluations().unwrap();
+        let back = store.load_evaluations(None).unwrap();
         match &back[0].outcome {
             Outcome::Feasible { diagnostics, .. } => {
                 assert!(diagnostics[0].1.is_nan());
@@ -657,9 +784,12 @@ mod tests {
             history: vec![],
             best: None,
             stopped: None,
+            log: None,
         };
         store.save_checkpoint(&checkpoint).unwrap();
-        assert_eq!(store.load_checkpoint().unwrap(), checkpoint);
+        let back = store.load_checkpoint().unwrap();
+        assert_eq!(back.log.as_ref().map(|l| l.bytes), Some(store.log_bytes));
+        assert_eq!(Checkpoint { log: None, ..back }, checkpoint);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
