@@ -284,3 +284,88 @@ fn a_stuck_evaluation_keeps_no_process_alive_and_no_feasible_design_exits_3() {
     assert!(status.success(), "{}", tail(&worker.log_text(), 20));
     master.kill();
 }
+
+#[test]
+fn an_evaluation_past_the_workers_wall_clock_limit_is_an_error_with_the_reason() {
+    let dir = scratch("wall-clock");
+    let port = free_port();
+    let config = write_config(&dir, "slow", &wide_rastrigin(2, 2, 3000));
+    let run_dir = dir.join("slow");
+    let begin = Instant::now();
+    let mut master = start_master(
+        "master",
+        &config,
+        &run_dir,
+        "wall-clock",
+        0,
+        loopback(Some(port), &[]),
+        &dir,
+    );
+    let _worker = start_worker(
+        "slow-worker",
+        loopback(None, &[port]),
+        &["--slots", "2", "--max-evaluation-s", "0.5"],
+        &dir,
+    );
+    let status = master.wait(RUN_TIMEOUT);
+    let log = master.log_text();
+    assert_eq!(status.code(), Some(3), "{}", tail(&log, 30));
+    assert!(
+        log.contains("the evaluation took longer than"),
+        "{}",
+        tail(&log, 30)
+    );
+    let reasons = column(&run_dir, "reason");
+    assert!(!reasons.is_empty());
+    assert!(
+        reasons.iter().all(|r| r.contains("longer than 0.5 s")),
+        "{reasons:?}"
+    );
+    assert!(
+        begin.elapsed() < Duration::from_secs(60),
+        "{:?}",
+        begin.elapsed()
+    );
+}
+
+#[test]
+fn a_second_live_worker_with_the_same_id_refuses_the_run() {
+    let dir = scratch("duplicate-id");
+    let port = free_port();
+    let mut config = wide_rastrigin(2, 10, 10);
+    config = config.replace(
+        "max_generations = 1",
+        "max_generations = 400\nstall_generations = 400",
+    );
+    let config = write_config(&dir, "dup", &config);
+    let run_dir = dir.join("dup");
+    let mut master = start_master(
+        "master",
+        &config,
+        &run_dir,
+        "duplicate-id",
+        0,
+        loopback(Some(port), &[]),
+        &dir,
+    );
+    let mut first = start_worker("twin", loopback(None, &[port]), &[], &dir);
+    first.wait_for_log("joined run", RUN_TIMEOUT);
+    let mut second = Process::start(
+        "twin-second",
+        &binary("quietwheel-worker"),
+        &["--id".to_string(), "twin".to_string()]
+            .into_iter()
+            .chain(loopback(None, &[port]))
+            .collect::<Vec<_>>(),
+        &dir,
+    );
+    // The second announces itself, the master refuses it, it leaves the run.
+    second.wait_for_log("the master refused this worker", RUN_TIMEOUT);
+    second.wait_for_log("left run", RUN_TIMEOUT);
+    let log = second.log_text();
+    assert!(log.contains("every worker needs its own --id"), "{log}");
+    master.wait_for_log("refusing a second worker with an id in use", RUN_TIMEOUT);
+    first.assert_running();
+    master.assert_running();
+    master.kill();
+}

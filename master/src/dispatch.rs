@@ -18,7 +18,7 @@ use quietwheel_core::Outcome;
 use quietwheel_protocol::messages::{MAX_BATCH, genome_digest};
 use quietwheel_protocol::{
     ConfigHash, ConfigReply, Credit, Job, JobBatch, JobResult, JobsStarted, ResultStatus, RunKeys,
-    Timings, WireMessage, WorkerHello, decode, encode,
+    Timings, WireMessage, WorkerHello, WorkerRefused, decode, encode,
 };
 use quietwheel_worker::Throttle;
 use std::collections::{HashMap, HashSet, VecDeque};
@@ -98,6 +98,9 @@ struct WorkerState {
     host: String,
     /// None until the worker's hello arrives: no job is sent before.
     limits: Option<Limits>,
+    /// The announcing process's instance: a hello of another instance for the same live
+    /// id is refused.
+    instance: Option<u64>,
 }
 
 struct Slot {
@@ -536,8 +539,17 @@ impl Dispatcher {
                 }
             }
             Event::Hello(hello) => {
+                let known = self.workers.get(&hello.worker_id);
+                if let Some(instance) = known.and_then(|w| w.alive.then_some(w.instance).flatten())
+                    && instance != hello.instance
+                {
+                    let host = known.map(|w| w.host.clone()).unwrap_or_default();
+                    self.refuse_worker(&hello, &host);
+                    return 0;
+                }
                 info!(worker = %hello.worker_id, host = %hello.host, slots = hello.slots, max_batch = hello.max_batch, max_outstanding = hello.max_outstanding, version = %hello.software, "worker joined");
                 let worker = self.workers.entry(hello.worker_id).or_default();
+                worker.instance = Some(hello.instance);
                 worker.host = hello.host;
                 worker.limits = Some(Limits {
                     max_batch: hello.max_batch,
@@ -833,6 +845,31 @@ impl Dispatcher {
             );
         }
         late.len()
+    }
+}
+
+impl Dispatcher {
+    /// Tells a second live worker announcing an id in use to leave the run.
+    fn refuse_worker(&self, hello: &WorkerHello, other_host: &str) {
+        let reason = format!(
+            "another live worker (on {other_host}) serves run {} under the id {:?}: every worker needs its own --id (the default, host name with process id and a random suffix, is unique)",
+            self.keys.run(),
+            hello.worker_id
+        );
+        tracing::error!(worker = %hello.worker_id, host = %hello.host, "refusing a second worker with an id in use: {reason}");
+        let refusal = WorkerRefused {
+            worker_id: hello.worker_id.clone(),
+            instance: hello.instance,
+            reason,
+        };
+        if let Err(e) = self
+            .session
+            .put(self.keys.refused(&hello.worker_id), encode(&refusal))
+            .congestion_control(CongestionControl::Block)
+            .wait()
+        {
+            warn!("cannot send a refusal: {e}");
+        }
     }
 }
 

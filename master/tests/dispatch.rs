@@ -104,6 +104,7 @@ async fn fake_worker_with(
         max_batch,
         max_outstanding: 64,
         software: "test".into(),
+        instance: 1,
     };
     session
         .put(keys.hello(me), encode(&hello))
@@ -524,4 +525,51 @@ async fn only_started_attempts_count_when_a_worker_is_lost() {
     assert!(done[1].outcome.is_feasible(), "{:?}", done[1].outcome);
     assert_eq!(done[1].attempts, 1);
     assert_eq!(done[1].worker_id, "worker-b");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_job_flood_leaves_the_worker_bounded_and_the_run_served() {
+    let (master_session, worker_session) = sessions().await;
+    let run = "flood";
+    let keys = RunKeys::new("quietwheel", run).unwrap();
+    let mut dispatcher = Dispatcher::start(master_session.clone(), keys.clone(), options())
+        .await
+        .unwrap();
+    let hash = dispatcher.publish_config(&config());
+    let (stop, stop_rx) = watch::channel(false);
+    let mut worker_options = WorkerOptions::new("w-flooded".into());
+    worker_options.run = Some(run.into());
+    let worker = tokio::spawn(run_worker(worker_session.clone(), worker_options, stop_rx));
+    assert_eq!(
+        dispatcher
+            .wait_for_workers(1, Duration::from_secs(20))
+            .await,
+        1
+    );
+    // 4000 valid jobs the master never sent, in batches the worker would take: it holds at
+    // most slots + prefetch = 2 of them and refuses the rest without credit.
+    for b in 0..2000u64 {
+        let batch = JobBatch {
+            jobs: (0..2)
+                .map(|k| job(run, hash, 1_000_000 + 2 * b + k, vec![0.5, 0.5]))
+                .collect(),
+        };
+        put(&worker_session, keys.jobs("w-flooded"), encode(&batch)).await;
+    }
+    let jobs: Vec<Job> = (0..5)
+        .map(|i| job(run, hash, i, vec![i as f64, 0.0]))
+        .collect();
+    let done = within(dispatcher.evaluate(jobs, |_| {})).await.unwrap();
+    assert!(done.iter().all(|c| c.outcome.is_feasible()));
+    assert!(done.iter().all(|c| c.worker_id == "w-flooded"));
+    // The refusals and the answers to the flooded jobs reach the master as results for
+    // jobs it never sent, and are dropped.
+    assert!(
+        dispatcher.stats().duplicates >= 1000,
+        "{:?}",
+        dispatcher.stats()
+    );
+    assert!(!worker.is_finished(), "the worker survived");
+    stop.send(true).unwrap();
+    worker.await.unwrap().unwrap();
 }

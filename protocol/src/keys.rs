@@ -9,6 +9,7 @@
 //! | `job/<worker>` | [`crate::JobBatch`] for that worker only | master puts |
 //! | `result/<worker>` | [`crate::JobResult`] | worker puts |
 //! | `started/<worker>` | [`crate::JobsStarted`] | worker puts |
+//! | `refused/<worker>` | [`crate::WorkerRefused`] | master puts |
 //! | `config/<hash>` | [`crate::ConfigReply`] | master's queryable |
 //!
 //! Workers find runs through the master tokens (`<prefix>/v<version>/*/master`).
@@ -107,6 +108,10 @@ impl RunKeys {
 
     pub fn result(&self, worker: &str) -> String {
         format!("{}/result/{worker}", self.base)
+    }
+
+    pub fn refused(&self, worker: &str) -> String {
+        format!("{}/refused/{worker}", self.base)
     }
 
     pub fn started(&self, worker: &str) -> String {

@@ -18,5 +18,5 @@ pub use codec::{DecodeError, WireMessage, decode, encode};
 pub use keys::{KeyError, RunKeys};
 pub use messages::{
     ConfigHash, ConfigReply, Credit, Job, JobBatch, JobResult, JobsStarted, ResultStatus, Timings,
-    WorkerHello,
+    WorkerHello, WorkerRefused,
 };

@@ -120,6 +120,9 @@ pub struct WorkerHello {
     pub max_outstanding: u32,
     /// Version of the worker program.
     pub software: String,
+    /// Random for each time a worker process joins a run: two live workers announcing
+    /// one id are told apart by it.
+    pub instance: u64,
 }
 
 impl WorkerHello {
@@ -139,6 +142,21 @@ impl WorkerHello {
 
 impl WireMessage for WorkerHello {
     const KIND: u8 = 2;
+    const MAX_BYTES: usize = 4096;
+}
+
+/// The master's refusal of a worker that announced an id another live worker of the run
+/// uses: the refused instance leaves the run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorkerRefused {
+    pub worker_id: String,
+    /// The refused announcement's [`WorkerHello::instance`].
+    pub instance: u64,
+    pub reason: String,
+}
+
+impl WireMessage for WorkerRefused {
+    const KIND: u8 = 7;
     const MAX_BYTES: usize = 4096;
 }
 
@@ -362,6 +380,12 @@ mod tests {
             job_ids: vec![7],
         };
         assert_eq!(decode::<JobsStarted>(&encode(&notice)).unwrap(), notice);
+        let refused = WorkerRefused {
+            worker_id: "w".into(),
+            instance: 7,
+            reason: "duplicate".into(),
+        };
+        assert_eq!(decode::<WorkerRefused>(&encode(&refused)).unwrap(), refused);
         let batch = JobBatch {
             jobs: vec![job(vec![0.25, -0.0, 1e300]), job(vec![])],
         };
@@ -373,6 +397,7 @@ mod tests {
             max_batch: 3,
             max_outstanding: 3,
             software: "0.1.0".into(),
+            instance: 42,
         };
         assert_eq!(decode::<WorkerHello>(&encode(&hello)).unwrap(), hello);
         assert!(hello.validate().is_ok());

@@ -32,6 +32,9 @@ struct Cli {
     /// 12 000); designs beyond it are reported as errors.
     #[arg(long, default_value_t = quietwheel_core::EvaluationLimits::default().max_mesh_elements)]
     max_mesh_elements: usize,
+    /// Seconds one evaluation may take; a design past it is reported as an error.
+    #[arg(long, default_value_t = 3600.0)]
+    max_evaluation_s: f64,
 }
 
 fn main() -> ExitCode {
@@ -59,6 +62,14 @@ fn main() -> ExitCode {
     options.run = cli.run;
     options.config_timeout = Duration::from_secs_f64(cli.config_timeout);
     options.limits.max_mesh_elements = cli.max_mesh_elements;
+    if !(cli.max_evaluation_s.is_finite() && cli.max_evaluation_s > 0.0) {
+        eprintln!(
+            "error: --max-evaluation-s must be a number of seconds > 0, got {}",
+            cli.max_evaluation_s
+        );
+        return ExitCode::from(2);
+    }
+    options.max_evaluation = Duration::from_secs_f64(cli.max_evaluation_s.min(1e9));
     if let Err(e) = options
         .check()
         .and_then(|_| cli.network.zenoh_config().map(|_| ()))

@@ -8,7 +8,7 @@ use quietwheel_protocol::messages::MAX_BATCH;
 use quietwheel_protocol::messages::{genome_digest, is_valid_id};
 use quietwheel_protocol::{
     ConfigHash, ConfigReply, Credit, Job, JobBatch, JobResult, JobsStarted, ResultStatus, RunKeys,
-    Timings, WorkerHello, decode, encode,
+    Timings, WorkerHello, WorkerRefused, decode, encode,
 };
 use std::collections::HashMap;
 use std::panic::AssertUnwindSafe;
@@ -46,6 +46,9 @@ pub struct WorkerOptions {
     pub shutdown_grace: Duration,
     /// What one evaluation may use on this machine.
     pub limits: EvaluationLimits,
+    /// Wall-clock time one evaluation may take: past it the job is answered as an error
+    /// with the reason, and the slot takes new work only once the evaluation has ended.
+    pub max_evaluation: Duration,
 }
 
 impl WorkerOptions {
@@ -59,6 +62,7 @@ impl WorkerOptions {
             config_timeout: Duration::from_secs(10),
             shutdown_grace: Duration::from_secs(2),
             limits: EvaluationLimits::default(),
+            max_evaluation: Duration::from_secs(3600),
         }
     }
 
@@ -77,6 +81,14 @@ impl WorkerOptions {
             anyhow::bail!(
                 "--prefetch must be between 0 and 4096, got {}",
                 self.prefetch
+            );
+        }
+        if !(self.max_evaluation >= Duration::from_millis(10)
+            && self.max_evaluation <= Duration::from_secs(7 * 86_400))
+        {
+            anyhow::bail!(
+                "--max-evaluation-s must be between 0.01 and 604800 s, got {}",
+                self.max_evaluation.as_secs_f64()
             );
         }
         let mesh = EvaluationLimits::MESH_ELEMENTS;
@@ -156,6 +168,9 @@ impl Drop for QueuedJob {
     }
 }
 
+/// An evaluation's blocking thread, still running past the wall-clock limit.
+type EvaluationThread = tokio::task::JoinHandle<std::thread::Result<quietwheel_core::Outcome>>;
+
 /// Whether a job taken from the queue can start at once.
 enum Readiness {
     Ready(Started),
@@ -170,10 +185,6 @@ struct Started {
     evaluator: Arc<dyn Evaluator>,
 }
 
-/// How long a worker waits for a token of its own id to expire before it refuses the run
-/// (longer than Zenoh's default lease of 10 s).
-const DUPLICATE_ID_WAIT: Duration = Duration::from_secs(12);
-
 /// A run this worker serves; dropping it undeclares the token and the subscriber.
 struct JoinedRun {
     epoch: u64,
@@ -181,6 +192,7 @@ struct JoinedRun {
     results: Publisher<'static>,
     _token: LivelinessToken,
     _jobs: Subscriber<()>,
+    _refused: Subscriber<()>,
 }
 
 type EvaluatorCell = Arc<OnceCell<Arc<dyn Evaluator>>>;
@@ -214,6 +226,12 @@ struct Shared {
 enum MasterEvent {
     Up(String),
     Down(String),
+    /// The master of a run refused this worker (its id is in use): leave the run.
+    Refused {
+        run: String,
+        epoch: u64,
+        reason: String,
+    },
 }
 
 /// Runs a worker on `session` until `shutdown` turns true; then rejects what is queued
@@ -254,6 +272,7 @@ pub async fn run_worker(
     };
 
     let (event_tx, mut events) = mpsc::unbounded_channel::<MasterEvent>();
+    let own_tx = event_tx.clone();
     let prefix = options.prefix.clone();
     let masters_key = match &options.run {
         Some(run) => RunKeys::new(&prefix, run)?.master_token(),
@@ -283,12 +302,18 @@ pub async fn run_worker(
             event = events.recv() => match event {
                 Some(MasterEvent::Up(run)) => {
                     next_epoch += 1;
-                    let channels = (job_tx.clone(), refusal_tx.clone());
+                    let channels = (job_tx.clone(), refusal_tx.clone(), own_tx.clone());
                     if let Err(e) = shared.join(&run, next_epoch, channels).await {
                         warn!(run = %run, "cannot join run: {e:#}");
                     }
                 }
                 Some(MasterEvent::Down(run)) => shared.leave(&run),
+                Some(MasterEvent::Refused { run, epoch, reason }) => {
+                    if shared.runs.lock().unwrap().get(&run).is_some_and(|r| r.epoch == epoch) {
+                        tracing::error!(run = %run, "the master refused this worker: {reason}");
+                        shared.leave(&run);
+                    }
+                }
                 None => break,
             },
             changed = shutdown.changed() => {
@@ -328,7 +353,11 @@ impl Shared {
         &self,
         run: &str,
         epoch: u64,
-        (job_tx, refusal_tx): (mpsc::UnboundedSender<QueuedJob>, mpsc::Sender<Refusal>),
+        (job_tx, refusal_tx, events): (
+            mpsc::UnboundedSender<QueuedJob>,
+            mpsc::Sender<Refusal>,
+            mpsc::UnboundedSender<MasterEvent>,
+        ),
     ) -> anyhow::Result<()> {
         if self.runs.lock().unwrap().contains_key(run) {
             return Ok(());
@@ -336,7 +365,6 @@ impl Shared {
         let worker = self.options.worker_id.clone();
         let keys = RunKeys::new(&self.options.prefix, run)?;
         let zerr = |what: &str, e: zenoh::Error| anyhow::anyhow!("{what}: {e}");
-        self.refuse_a_duplicate_id(&keys).await?;
 
         // Subscribe before announcing, so no job can arrive unheard.
         let run_id = run.to_string();
@@ -413,6 +441,26 @@ impl Shared {
             })
             .await
             .map_err(|e| zerr("cannot subscribe to jobs", e))?;
+        let instance: u64 = rand::random();
+        let refused = self
+            .session
+            .declare_subscriber(keys.refused(&worker))
+            .callback({
+                let run = run.to_string();
+                move |sample| {
+                    if let Ok(refusal) = decode::<WorkerRefused>(&sample.payload().to_bytes())
+                        && refusal.instance == instance
+                    {
+                        let _ = events.send(MasterEvent::Refused {
+                            run: run.clone(),
+                            epoch,
+                            reason: refusal.reason,
+                        });
+                    }
+                }
+            })
+            .await
+            .map_err(|e| zerr("cannot subscribe to refusals", e))?;
         let results = self
             .session
             .declare_publisher(keys.result(&worker))
@@ -432,6 +480,7 @@ impl Shared {
             max_batch: self.options.max_batch(),
             max_outstanding: self.options.max_outstanding(),
             software: env!("CARGO_PKG_VERSION").into(),
+            instance,
         };
         self.put(keys.hello(&worker), encode(&hello)).await?;
         let credit = Credit {
@@ -446,6 +495,7 @@ impl Shared {
                 results,
                 _token: token,
                 _jobs: jobs,
+                _refused: refused,
             }),
         );
         self.put(keys.credit(&worker), encode(&credit)).await?;
@@ -497,7 +547,17 @@ impl Shared {
                     }
                 }
             };
-            let (outcome, timings) = self.evaluate(&started).await;
+            let (outcome, timings, overrun) = self.evaluate(&started).await;
+            if let Some(still_running) = overrun {
+                // Answer now, without the slot's credit; grant it once the thread is free.
+                let status = ResultStatus::Evaluated(outcome);
+                let run = started.run.clone();
+                self.answer_with(&run, &started.queued, status, timings, Vec::new(), false)
+                    .await;
+                let _ = still_running.await;
+                self.grant_credit(&run).await;
+                continue;
+            }
             // The next job at hand starts right away if its evaluator is ready.
             let mut announced = Vec::new();
             let mut fresh = None;
@@ -606,16 +666,39 @@ impl Shared {
         }
     }
 
-    /// Runs the evaluation on a blocking thread; a panic becomes an error outcome.
-    async fn evaluate(&self, started: &Started) -> (quietwheel_core::Outcome, Timings) {
+    /// Runs the evaluation on a blocking thread; a panic becomes an error outcome, and so
+    /// does an evaluation past the wall-clock limit, whose still running thread is
+    /// returned as well.
+    async fn evaluate(
+        &self,
+        started: &Started,
+    ) -> (quietwheel_core::Outcome, Timings, Option<EvaluationThread>) {
         let evaluator = started.evaluator.clone();
         let genome = started.queued.job.genome.clone();
         let t0 = Instant::now();
         let queued_us = (t0 - started.queued.arrived).as_micros() as u64;
-        let outcome = tokio::task::spawn_blocking(move || {
+        let mut thread = tokio::task::spawn_blocking(move || {
             std::panic::catch_unwind(AssertUnwindSafe(|| evaluator.evaluate(&genome)))
-        })
-        .await;
+        });
+        let limit = self.options.max_evaluation;
+        let outcome = match tokio::time::timeout(limit, &mut thread).await {
+            Ok(outcome) => outcome,
+            Err(_) => {
+                let timings = Timings {
+                    queued_us,
+                    evaluation_us: t0.elapsed().as_micros() as u64,
+                };
+                let message = format!(
+                    "the evaluation took longer than {} s, this worker's --max-evaluation-s",
+                    limit.as_secs_f64()
+                );
+                return (
+                    quietwheel_core::Outcome::error(message),
+                    timings,
+                    Some(thread),
+                );
+            }
+        };
         let us = t0.elapsed().as_micros() as u64;
         let outcome = match outcome {
             Ok(Ok(outcome)) => outcome,
@@ -634,10 +717,35 @@ impl Shared {
             queued_us,
             evaluation_us: us,
         };
-        (outcome, timings)
+        (outcome, timings, None)
     }
 
-    /// Publishes the answer to a job (which frees its place among the outstanding jobs).
+    /// One credit for `run`, given back once a slot held past its answer is free again.
+    async fn grant_credit(&self, run: &JoinedRun) {
+        if self.shutting_down.load(Ordering::SeqCst) || !self.still_serves(run) {
+            return;
+        }
+        let credit = Credit {
+            worker_id: self.options.worker_id.clone(),
+            grant: 1,
+        };
+        let key = run.keys.credit(&self.options.worker_id);
+        if let Err(e) = self.put(key, encode(&credit)).await {
+            warn!("cannot give back a slot's credit: {e:#}");
+        }
+    }
+
+    /// Whether the worker still serves `run` in the same epoch.
+    fn still_serves(&self, run: &JoinedRun) -> bool {
+        self.runs
+            .lock()
+            .unwrap()
+            .get(run.keys.run())
+            .is_some_and(|r| r.epoch == run.epoch)
+    }
+
+    /// Publishes the answer to a job (which frees its place among the outstanding jobs)
+    /// with the slot's credit.
     async fn answer(
         &self,
         run: &JoinedRun,
@@ -646,11 +754,26 @@ impl Shared {
         timings: Timings,
         started: Vec<u64>,
     ) {
+        self.answer_with(run, queued, status, timings, started, true)
+            .await;
+    }
+
+    /// As [`Self::answer`], granting the slot's credit only with `give_credit`.
+    async fn answer_with(
+        &self,
+        run: &JoinedRun,
+        queued: &QueuedJob,
+        status: ResultStatus,
+        timings: Timings,
+        started: Vec<u64>,
+        give_credit: bool,
+    ) {
         let job = &queued.job;
         // Credit only for the run's current epoch and while not shutting down: a result for
         // an earlier master of the run must not inflate the new master's credit count.
         let still_current = self.current_run(queued).is_some();
-        let credit = u32::from(still_current && !self.shutting_down.load(Ordering::SeqCst));
+        let credit =
+            u32::from(give_credit && still_current && !self.shutting_down.load(Ordering::SeqCst));
         let result = JobResult {
             run_id: run.keys.run().to_string(),
             job_id: job.job_id,
@@ -683,37 +806,6 @@ impl Shared {
         };
         if let Err(e) = self.put(refusal.results_key, encode(&result)).await {
             REFUSED_JOBS.warn(|| format!("cannot publish a refusal: {e:#}"));
-        }
-    }
-
-    /// Refuses to serve a run under an id another live worker of that run already uses. A
-    /// token of the same id may also be a previous process's that died less than a Zenoh
-    /// lease ago: the check waits for such a token to expire before refusing.
-    async fn refuse_a_duplicate_id(&self, keys: &RunKeys) -> anyhow::Result<()> {
-        let worker = &self.options.worker_id;
-        let give_up = Instant::now() + DUPLICATE_ID_WAIT;
-        loop {
-            let replies = self
-                .session
-                .liveliness()
-                .get(keys.worker_token(worker))
-                .timeout(Duration::from_millis(300))
-                .await
-                .map_err(|e| anyhow::anyhow!("cannot look for workers with this id: {e}"))?;
-            let mut taken = false;
-            while let Ok(reply) = replies.recv_async().await {
-                taken |= reply.result().is_ok();
-            }
-            if !taken {
-                return Ok(());
-            }
-            if Instant::now() >= give_up {
-                anyhow::bail!(
-                    "another worker with id {worker:?} serves run {}: every worker needs its own --id (the default, host name with process id and a random suffix, is unique)",
-                    keys.run()
-                );
-            }
-            tokio::time::sleep(Duration::from_secs(1)).await;
         }
     }
 
