@@ -55,18 +55,7 @@ fn a_kill_storm_over_a_wheel_run_changes_nothing() {
     let dir = scratch("kill-storm");
     let config = write_config(&dir, "storm", CHURN_WHEEL);
     // The reference: undisturbed, one embedded worker.
-    let reference_dir = dir.join("reference");
-    let mut master = start_master(
-        "reference",
-        &config,
-        &reference_dir,
-        "storm-reference",
-        1,
-        loopback(Some(free_port()), &[]),
-        &dir,
-    );
-    let status = master.wait(RUN_TIMEOUT);
-    assert!(status.success(), "{}", tail(&master.log_text(), 40));
+    let reference_dir = run_embedded(&dir, "reference", &config, "storm-reference", 1);
     let reference = reproducible_result(&reference_dir);
     let reference_outcomes = outcomes(&reference_dir);
 

@@ -6,7 +6,6 @@ use quietwheel_tests::*;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::Duration;
 
 const CONFIG: &str = r#"
 [run]
@@ -43,19 +42,7 @@ cost_ms = 0
 /// A finished run to damage copies of.
 fn finished_run(dir: &Path) -> PathBuf {
     let config = write_config(dir, "files", CONFIG);
-    let run_dir = dir.join("original");
-    let mut master = start_master(
-        "original",
-        &config,
-        &run_dir,
-        "files-original",
-        1,
-        loopback(Some(free_port()), &[]),
-        dir,
-    );
-    let status = master.wait(Duration::from_secs(120));
-    assert!(status.success(), "{}", tail(&master.log_text(), 30));
-    run_dir
+    run_embedded(dir, "original", &config, "files-original", 1)
 }
 
 fn copy_run(from: &Path, to: &Path) {

@@ -184,19 +184,13 @@ fn zenoh_config_flag(dir: &Path, file: &str) -> Vec<String> {
 /// The plain embedded run the secured runs must reproduce.
 fn reference(dir: &Path) -> String {
     let config = write_config(dir, "secure", CONFIG);
-    let run_dir = dir.join("reference");
-    let mut master = start_master(
+    reproducible_result(&run_embedded(
+        dir,
         "reference",
         &config,
-        &run_dir,
         "secure-reference",
         1,
-        loopback(Some(free_port()), &[]),
-        dir,
-    );
-    let status = master.wait(RUN_TIMEOUT);
-    assert!(status.success(), "{}", tail(&master.log_text(), 30));
-    reproducible_result(&run_dir)
+    ))
 }
 
 /// Runs the study with a master on `master_config`, the worker `good` on `good_config`

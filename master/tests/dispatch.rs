@@ -573,3 +573,21 @@ async fn a_job_flood_leaves_the_worker_bounded_and_the_run_served() {
     stop.send(true).unwrap();
     worker.await.unwrap().unwrap();
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_squatted_master_token_is_reported_with_what_to_do() {
+    let (master_session, squatter_session) = sessions().await;
+    let keys = RunKeys::new("quietwheel", "squatted").unwrap();
+    let _squat = squatter_session
+        .liveliness()
+        .declare_token(keys.master_token())
+        .await
+        .unwrap();
+    // Let the token reach the master's session.
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let refused = Dispatcher::start(master_session.clone(), keys.clone(), options()).await;
+    let message = format!("{:#}", refused.err().expect("the run is refused"));
+    assert!(message.contains("already served"), "{message}");
+    assert!(message.contains("--run-id"), "{message}");
+    assert!(message.contains("Security"), "{message}");
+}

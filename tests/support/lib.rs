@@ -279,3 +279,21 @@ pub fn write_config(dir: &Path, name: &str, body: &str) -> PathBuf {
     std::fs::write(&path, body).expect("config file");
     path
 }
+
+/// Runs `config` to its end with `local` embedded workers under `run_id`, in `dir/<name>`;
+/// fails the test unless the run succeeds. Returns the run directory.
+pub fn run_embedded(dir: &Path, name: &str, config: &Path, run_id: &str, local: usize) -> PathBuf {
+    let run_dir = dir.join(name);
+    let mut master = start_master(
+        name,
+        config,
+        &run_dir,
+        run_id,
+        local,
+        loopback(Some(free_port()), &[]),
+        dir,
+    );
+    let status = master.wait(Duration::from_secs(300));
+    assert!(status.success(), "{name}: {}", tail(&master.log_text(), 40));
+    run_dir
+}

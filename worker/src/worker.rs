@@ -552,7 +552,7 @@ impl Shared {
                 // Answer now, without the slot's credit; grant it once the thread is free.
                 let status = ResultStatus::Evaluated(outcome);
                 let run = started.run.clone();
-                self.answer_with(&run, &started.queued, status, timings, Vec::new(), false)
+                self.answer(&run, &started.queued, status, timings, Vec::new(), false)
                     .await;
                 let _ = still_running.await;
                 self.grant_credit(&run).await;
@@ -584,6 +584,7 @@ impl Shared {
                 ResultStatus::Evaluated(outcome),
                 timings,
                 announced,
+                true,
             )
             .await;
             if let Some(queued) = fresh
@@ -625,7 +626,7 @@ impl Shared {
             }),
             Err(reason) => {
                 let status = ResultStatus::Rejected { reason };
-                self.answer(&run, &queued, status, Timings::default(), Vec::new())
+                self.answer(&run, &queued, status, Timings::default(), Vec::new(), true)
                     .await;
                 None
             }
@@ -744,22 +745,9 @@ impl Shared {
             .is_some_and(|r| r.epoch == run.epoch)
     }
 
-    /// Publishes the answer to a job (which frees its place among the outstanding jobs)
-    /// with the slot's credit.
+    /// Publishes the answer to a job (which frees its place among the outstanding jobs),
+    /// with the slot's credit when `give_credit`.
     async fn answer(
-        &self,
-        run: &JoinedRun,
-        queued: &QueuedJob,
-        status: ResultStatus,
-        timings: Timings,
-        started: Vec<u64>,
-    ) {
-        self.answer_with(run, queued, status, timings, started, true)
-            .await;
-    }
-
-    /// As [`Self::answer`], granting the slot's credit only with `give_credit`.
-    async fn answer_with(
         &self,
         run: &JoinedRun,
         queued: &QueuedJob,
