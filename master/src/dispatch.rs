@@ -416,6 +416,7 @@ impl Dispatcher {
                 remaining -= self.give_up_late(&mut slots, &mut pending, &mut on_complete);
                 last_liveness_scan = Instant::now();
             }
+            BAD_MESSAGES.flush("bad messages");
             if last_progress.elapsed() >= self.options.progress_every {
                 info!(
                     done = total - remaining,

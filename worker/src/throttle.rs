@@ -51,6 +51,23 @@ impl Throttle {
         true
     }
 
+    /// Logs how many events were suppressed, if any were and the interval since the last
+    /// line has passed: called periodically, so a flood that stops is still counted.
+    pub fn flush(&self, what: &str) {
+        let mut state = self.state.lock().unwrap_or_else(|p| p.into_inner());
+        let due = state.last.is_none_or(|t| t.elapsed() >= self.interval);
+        if state.suppressed == 0 || !due {
+            return;
+        }
+        let suppressed = std::mem::take(&mut state.suppressed);
+        state.last = Some(Instant::now());
+        drop(state);
+        warn!(
+            "{suppressed} more {what} suppressed in the last {:?}",
+            self.interval
+        );
+    }
+
     /// Events suppressed since the last line that went out.
     pub fn suppressed(&self) -> u64 {
         self.state
@@ -72,9 +89,17 @@ mod tests {
             assert!(!throttle.warn(|| "flood".into()));
         }
         assert_eq!(throttle.suppressed(), 1000);
+        throttle.flush("floods");
+        assert_eq!(throttle.suppressed(), 1000, "not yet due");
         let quick = Throttle::new(Duration::ZERO);
         assert!(quick.warn(|| "a".into()));
         assert!(quick.warn(|| "b".into()));
         assert_eq!(quick.suppressed(), 0);
+        let counted = Throttle::new(Duration::from_millis(1));
+        counted.warn(|| "first".into());
+        counted.warn(|| "suppressed".into());
+        std::thread::sleep(Duration::from_millis(5));
+        counted.flush("events");
+        assert_eq!(counted.suppressed(), 0, "the count went out");
     }
 }

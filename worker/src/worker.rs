@@ -297,8 +297,13 @@ pub async fn run_worker(
     info!(worker = %options.worker_id, slots = options.slots, "worker ready, waiting for runs");
 
     let mut next_epoch = 0u64;
+    let mut flush = tokio::time::interval(Duration::from_secs(10));
     loop {
         tokio::select! {
+            _ = flush.tick() => {
+                MALFORMED_BATCHES.flush("malformed job batches");
+                REFUSED_JOBS.flush("refused jobs");
+            }
             event = events.recv() => match event {
                 Some(MasterEvent::Up(run)) => {
                     next_epoch += 1;
