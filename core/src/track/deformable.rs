@@ -50,7 +50,7 @@ const BASIS_RANK_TOLERANCE: f64 = 1e-10;
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DeformableOptions {
-    /// Largest element of the cross-section mesh [m] (issue: <= 10 mm).
+    /// Largest element of the cross-section mesh [m] (at most 10 mm).
     pub max_element_size: f64,
     /// Slice length L [m] (thesis 3.3.3: 0.01 m).
     pub slice_length: f64,
