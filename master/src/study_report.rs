@@ -1,5 +1,6 @@
-//! The `report` command: figures and a summary of a finished run (thesis 4.4): convergence of the best and mean objective, every evaluated design's NF-max
-//! objective against its LAW-min objective (the correlation study of 4.4.4), and for the
+//! The `report` command: figures and a summary of a finished run (thesis 4.4): convergence
+//! of the best and mean objective, every evaluated design's NF-max objective against its
+//! LAW-min objective (the correlation study of 4.4.4), and for the
 //! wheel section problem the best design against the reference (cross-sections, band
 //! spectra, natural-frequency distributions, levels, mass) beside the thesis's reported
 //! results.
