@@ -1,7 +1,8 @@
-//! The authenticated deployments of the README, as processes over 127.0.0.1: Zenoh's TLS
-//! transport with mutual certificates from a lab CA (made here with the `openssl` command
-//! line), and Zenoh's user/password authentication. The legitimate worker serves the run,
-//! which ends with the result of the plain embedded run; a client with a certificate of
+//! The authenticated deployments of the README, as processes over 127.0.0.1: Zenoh's QUIC
+//! transport (TLS 1.3) with mutual certificates from a lab CA (made here with the `openssl`
+//! command line), and Zenoh's user/password authentication. The legitimate worker serves the run,
+//! which ends with the result of the plain embedded run (about 2500 jobs in a tight loop, the
+//! load under which zenoh's TLS-over-TCP link failed); a client with a certificate of
 //! another CA, a plain TCP client and a client with a wrong password never join it.
 
 use quietwheel_tests::*;
@@ -18,8 +19,9 @@ seed = 4
 objective = "rastrigin"
 
 [ga]
-population = 16
-max_generations = 8
+population = 50
+max_generations = 60
+stall_generations = 60
 
 [[genes]]
 name = "x1"
@@ -33,7 +35,7 @@ upper = 5.12
 
 [problem.constrained_rastrigin]
 min_sum = -100.0
-cost_ms = 2
+cost_ms = 0
 "#;
 
 fn openssl(dir: &Path, args: &[&str]) {
@@ -116,7 +118,7 @@ fn issue(dir: &Path, ca: &str, names: &[&str]) {
     }
 }
 
-/// A Zenoh configuration: TLS with mutual certificates against `ca`, this side's
+/// A Zenoh configuration: QUIC with mutual certificates against `ca`, this side's
 /// certificate `name`; listening on or connecting to `endpoint`.
 fn tls_config(dir: &Path, file: &str, ca: &str, name: &str, listen: bool, endpoint: &str) {
     let path = |f: String| dir.join(f).display().to_string();
@@ -248,7 +250,7 @@ fn mutual_tls_and_passwords_keep_other_clients_out() {
     issue(&dir, "other-ca", &["intruder"]);
 
     let port = free_port();
-    let tls = format!("tls/127.0.0.1:{port}");
+    let tls = format!("quic/127.0.0.1:{port}");
     tls_config(&dir, "master-tls.json5", "lab-ca", "master", true, &tls);
     tls_config(&dir, "worker-tls.json5", "lab-ca", "worker", false, &tls);
     tls_config(
@@ -279,7 +281,7 @@ fn mutual_tls_and_passwords_keep_other_clients_out() {
             ),
         ],
     );
-    assert_eq!(result, reference, "the TLS run");
+    assert_eq!(result, reference, "the QUIC run");
 
     std::fs::write(dir.join("users.txt"), "master:m-secret\nworker:w-secret\n").unwrap();
     let port = free_port();
