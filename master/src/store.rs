@@ -22,6 +22,7 @@
 use crate::config::RunConfig;
 use anyhow::{Context, Result, bail};
 use quietwheel_core::Outcome;
+use quietwheel_protocol::messages::Fnv64;
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::{Seek, SeekFrom, Write};
@@ -134,33 +135,6 @@ pub struct LogSeal {
     pub digest: String,
 }
 
-/// 64-bit FNV-1a, fed as bytes arrive: the rows' checksums and the log's seal.
-#[derive(Clone, Copy, Debug)]
-struct Fnv(u64);
-
-impl Fnv {
-    fn new() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-
-    fn update(&mut self, bytes: &[u8]) {
-        for &byte in bytes {
-            self.0 ^= u64::from(byte);
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-
-    fn of(bytes: &[u8]) -> Self {
-        let mut hash = Self::new();
-        hash.update(bytes);
-        hash
-    }
-
-    fn hex(self) -> String {
-        format!("{:016x}", self.0)
-    }
-}
-
 /// The last column of a checksummed evaluation log: FNV-1a of the rest of the row.
 const CHECKSUM: &str = "checksum";
 
@@ -210,7 +184,7 @@ pub struct RunStore {
     checksummed: bool,
     /// Bytes of the log and their running digest, for the checkpoint's seal.
     log_bytes: u64,
-    log_digest: Fnv,
+    log_digest: Fnv64,
 }
 
 impl RunStore {
@@ -242,7 +216,7 @@ impl RunStore {
             evaluations,
             checksummed: true,
             log_bytes: header.len() as u64,
-            log_digest: Fnv::of(header.as_bytes()),
+            log_digest: Fnv64::of(header.as_bytes()),
         })
     }
 
@@ -275,7 +249,7 @@ impl RunStore {
                 evaluations,
                 checksummed,
                 log_bytes: bytes.len() as u64,
-                log_digest: Fnv::of(&bytes),
+                log_digest: Fnv64::of(&bytes),
             },
             config,
         ))
@@ -371,7 +345,7 @@ impl RunStore {
         let mut line = writer.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
         if self.checksummed {
             line.pop(); // the line end, after the checksum
-            let checksum = Fnv::of(&line).hex();
+            let checksum = Fnv64::of(&line).hex();
             line.extend_from_slice(format!(",{checksum}\n").as_bytes());
         }
         self.evaluations
@@ -446,7 +420,7 @@ impl RunStore {
         }
         let kept = &bytes[..good_end as usize];
         self.log_bytes = good_end;
-        self.log_digest = Fnv::of(kept);
+        self.log_digest = Fnv64::of(kept);
         if let Some(seal) = seal {
             if good_end < seal.bytes {
                 bail!(
@@ -454,7 +428,7 @@ impl RunStore {
                     seal.bytes
                 );
             }
-            if Fnv::of(&kept[..seal.bytes as usize]).hex() != seal.digest {
+            if Fnv64::of(&kept[..seal.bytes as usize]).hex() != seal.digest {
                 bail!(
                     "evaluations.csv differs, in its first {} bytes, from the log checkpoint.json was written with",
                     seal.bytes
@@ -510,7 +484,7 @@ fn verify_checksum(line: &[u8]) -> Result<()> {
         .rposition(|&b| b == b',')
         .context("a row without its checksum")?;
     let (payload, checksum) = (&line[..comma], &line[comma + 1..]);
-    if Fnv::of(payload).hex().as_bytes() != checksum {
+    if Fnv64::of(payload).hex().as_bytes() != checksum {
         bail!(
             "its checksum does not match its contents (the row was changed after it was written)"
         );

@@ -167,17 +167,27 @@ async fn sessions() -> (zenoh::Session, zenoh::Session) {
     (master, worker)
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn bad_genomes_and_hostile_messages_do_no_harm() {
+type RealWorker = (
+    Dispatcher,
+    zenoh::Session,
+    RunKeys,
+    ConfigHash,
+    watch::Sender<bool>,
+    tokio::task::JoinHandle<anyhow::Result<()>>,
+);
+
+/// A dispatcher serving `config` for `run` and a real worker `worker_id` (one slot,
+/// prefetch one) on its own session, ready: the dispatcher, the worker's session, the run's
+/// keys, the config hash, the worker's stop switch and its task.
+async fn with_real_worker(run: &str, worker_id: &str, config: &EvaluationConfig) -> RealWorker {
     let (master_session, worker_session) = sessions().await;
-    let run = "hostile";
     let keys = RunKeys::new("quietwheel", run).unwrap();
-    let mut dispatcher = Dispatcher::start(master_session.clone(), keys.clone(), options())
+    let mut dispatcher = Dispatcher::start(master_session, keys.clone(), options())
         .await
         .unwrap();
-    let hash = dispatcher.publish_config(&config());
+    let hash = dispatcher.publish_config(config);
     let (stop, stop_rx) = watch::channel(false);
-    let mut worker_options = WorkerOptions::new("w-real".into());
+    let mut worker_options = WorkerOptions::new(worker_id.into());
     worker_options.run = Some(run.into());
     let worker = tokio::spawn(run_worker(worker_session.clone(), worker_options, stop_rx));
     assert_eq!(
@@ -186,6 +196,14 @@ async fn bad_genomes_and_hostile_messages_do_no_harm() {
             .await,
         1
     );
+    (dispatcher, worker_session, keys, hash, stop, worker)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_genomes_and_hostile_messages_do_no_harm() {
+    let run = "hostile";
+    let (mut dispatcher, worker_session, keys, hash, stop, worker) =
+        with_real_worker(run, "w-real", &config()).await;
 
     // Garbage on every key the master and the worker listen to.
     let garbage: Vec<Vec<u8>> = vec![
@@ -529,23 +547,40 @@ async fn only_started_attempts_count_when_a_worker_is_lost() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_job_flood_leaves_the_worker_bounded_and_the_run_served() {
-    let (master_session, worker_session) = sessions().await;
     let run = "flood";
-    let keys = RunKeys::new("quietwheel", run).unwrap();
-    let mut dispatcher = Dispatcher::start(master_session.clone(), keys.clone(), options())
+    // Evaluations of 20 ms: the worker cannot drain the flood while it arrives.
+    let mut slow = config();
+    slow.problem = Problem::ConstrainedRastrigin(RastriginConfig {
+        min_sum: -100.0,
+        cost_ms: 20,
+    });
+    let (mut dispatcher, worker_session, keys, hash, stop, worker) =
+        with_real_worker(run, "w-flooded", &slow).await;
+    // Count the worker's answers to the flood as they go out (refused: reason and credit).
+    let counts = std::sync::Arc::new(std::sync::Mutex::new((0usize, 0usize, Vec::new())));
+    let _answers = worker_session
+        .declare_subscriber(keys.result("w-flooded"))
+        .callback({
+            let counts = counts.clone();
+            move |sample| {
+                let result: JobResult = decode(&sample.payload().to_bytes()).unwrap();
+                if result.job_id < 1_000_000 {
+                    return;
+                }
+                let mut c = counts.lock().unwrap();
+                match result.status {
+                    ResultStatus::Rejected { reason } => {
+                        c.0 += 1;
+                        if !reason.contains("already holds 2 jobs") || result.credit != 0 {
+                            c.2.push(format!("{reason} (credit {})", result.credit));
+                        }
+                    }
+                    ResultStatus::Evaluated(_) => c.1 += 1,
+                }
+            }
+        })
         .await
         .unwrap();
-    let hash = dispatcher.publish_config(&config());
-    let (stop, stop_rx) = watch::channel(false);
-    let mut worker_options = WorkerOptions::new("w-flooded".into());
-    worker_options.run = Some(run.into());
-    let worker = tokio::spawn(run_worker(worker_session.clone(), worker_options, stop_rx));
-    assert_eq!(
-        dispatcher
-            .wait_for_workers(1, Duration::from_secs(20))
-            .await,
-        1
-    );
     // 4000 valid jobs the master never sent, in batches the worker would take: it holds at
     // most slots + prefetch = 2 of them and refuses the rest without credit.
     for b in 0..2000u64 {
@@ -562,10 +597,17 @@ async fn a_job_flood_leaves_the_worker_bounded_and_the_run_served() {
     let done = within(dispatcher.evaluate(jobs, |_| {})).await.unwrap();
     assert!(done.iter().all(|c| c.outcome.is_feasible()));
     assert!(done.iter().all(|c| c.worker_id == "w-flooded"));
-    // The refusals and the answers to the flooded jobs reach the master as results for
-    // jobs it never sent, and are dropped.
+    // Nearly all of the flood was refused, without credit; only what the worker could hold
+    // and evaluate while it arrived was taken. The master drops both kinds of answer.
+    let (refused, evaluated, wrong) = counts.lock().unwrap().clone();
+    assert!(wrong.is_empty(), "{wrong:?}");
+    assert!(refused >= 3000, "{refused} refused, {evaluated} evaluated");
     assert!(
-        dispatcher.stats().duplicates >= 1000,
+        evaluated <= 1000,
+        "{refused} refused, {evaluated} evaluated"
+    );
+    assert!(
+        dispatcher.stats().duplicates >= refused as u64,
         "{:?}",
         dispatcher.stats()
     );

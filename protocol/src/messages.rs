@@ -60,17 +60,50 @@ impl fmt::Display for ConfigHash {
     }
 }
 
+/// 64-bit FNV-1a, fed as bytes arrive: the genome digests of results, and the run store's
+/// row checksums and log seal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fnv64(u64);
+
+impl Default for Fnv64 {
+    fn default() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv64 {
+    pub fn update(&mut self, bytes: &[u8]) {
+        for &byte in bytes {
+            self.0 ^= u64::from(byte);
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+
+    /// The digest of `bytes`.
+    pub fn of(bytes: &[u8]) -> Self {
+        let mut hash = Self::default();
+        hash.update(bytes);
+        hash
+    }
+
+    pub fn value(self) -> u64 {
+        self.0
+    }
+
+    /// 16 lower-case hex digits.
+    pub fn hex(self) -> String {
+        format!("{:016x}", self.0)
+    }
+}
+
 /// 64-bit FNV-1a digest of a genome's bits: lets the master check that a result answers
 /// the genome it sent.
 pub fn genome_digest(genome: &[f64]) -> u64 {
-    let mut hash = 0xcbf2_9ce4_8422_2325u64;
+    let mut hash = Fnv64::default();
     for value in genome {
-        for byte in value.to_bits().to_le_bytes() {
-            hash ^= u64::from(byte);
-            hash = hash.wrapping_mul(0x0100_0000_01b3);
-        }
+        hash.update(&value.to_bits().to_le_bytes());
     }
-    hash
+    hash.value()
 }
 
 /// Whether a string may be used as a run id or worker id (one key-expression chunk).
@@ -352,6 +385,14 @@ mod tests {
             };
             assert_eq!(decode::<ConfigReply>(&encode(&reply)).unwrap(), reply);
         }
+    }
+
+    #[test]
+    fn fnv_matches_the_published_test_vectors() {
+        // Fowler, Noll, Vo: FNV-1a 64 of "" and of "a".
+        assert_eq!(Fnv64::of(b"").value(), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(Fnv64::of(b"a").value(), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(Fnv64::of(b"foobar").value(), 0x8594_4171_f739_67e8);
     }
 
     #[test]
