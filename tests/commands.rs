@@ -490,3 +490,72 @@ fn track_command_runs_the_deformable_model_on_an_outline_file() {
         "track.rail_outline",
     );
 }
+
+#[test]
+fn perforated_modal_command_writes_modes_mesh_and_drawings() {
+    let dir = scratch("perforated-modal");
+    let config = dir.join("coarse.toml");
+    std::fs::write(
+        &config,
+        "[modal]\nmax_frequency = 1500.0\n[modal.mesh]\nsection_element_size = 0.03\n\
+         web_element_size = 0.06\nhole_element_size = 0.02\n\
+         circumferential_element_size = 0.06\nweb_layers = 1\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let run = master(&[
+        "perforated-modal",
+        "--scheme",
+        "6:0.26:0.03",
+        "--web",
+        "curved",
+        "--config",
+        config.to_str().unwrap(),
+        "--vtk-modes",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_success(&run);
+    let csv = std::fs::read_to_string(out.join("modes.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert!(rows.len() >= 8, "{csv}");
+    assert!(rows.iter().all(|r| r.split(',').count() == 6));
+    let vtk = std::fs::read_to_string(out.join("wheel.vtk")).unwrap();
+    assert_eq!(vtk.matches("VECTORS mode_").count(), 3);
+    for file in ["modes.json", "planform.svg", "section.svg"] {
+        assert!(out.join(file).is_file(), "{file} missing");
+    }
+    // Holes that overlap the hub fillet: infeasible (status 3) with the reason.
+    let run = master(&[
+        "perforated-modal",
+        "--scheme",
+        "16:0.2:0.045",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("hub fillet"));
+    assert_refused(
+        &[
+            "perforated-modal",
+            "--scheme",
+            "6:0.26",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        "--scheme",
+    );
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[modal.mesh]\nweb_layers = 0\n").unwrap();
+    assert_refused(
+        &[
+            "perforated-modal",
+            "--config",
+            bad.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        "modal.mesh.web_layers",
+    );
+}

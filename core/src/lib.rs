@@ -13,7 +13,7 @@
 //! Modules from the bottom up, each using only those before it: [`field`] (config errors),
 //! [`numerics`], [`geometry`], [`fe`] (elements, meshes of elements, material), [`mesh`]
 //! (the mesher), [`contact`], [`track`], [`wheel`] (section, modal analysis, receptance,
-//! fatigue), [`acoustics`], [`genome`], [`evaluation`], [`analytic`] (test problems of the
+//! fatigue), [`perforated`] (the 3D model of a perforated wheel), [`acoustics`], [`genome`], [`evaluation`], [`analytic`] (test problems of the
 //! distributed machinery), [`pipeline`] (the stages of one wheel design and its GA problem)
 //! and [`problem`].
 
@@ -27,6 +27,7 @@ pub mod genome;
 pub mod geometry;
 pub mod mesh;
 pub mod numerics;
+pub mod perforated;
 pub mod pipeline;
 pub mod problem;
 pub mod track;

@@ -31,6 +31,7 @@ use std::collections::HashMap;
 
 mod improve;
 mod quad;
+pub mod region;
 
 /// Which elements a mesh is made of.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]

@@ -6,7 +6,7 @@
 use std::path::Path;
 
 /// From the bottom up (the crate documentation lists the same order).
-const LAYERS: [&str; 14] = [
+const LAYERS: [&str; 15] = [
     "field",
     "numerics",
     "geometry",
@@ -15,6 +15,7 @@ const LAYERS: [&str; 14] = [
     "contact",
     "track",
     "wheel",
+    "perforated",
     "acoustics",
     "genome",
     "evaluation",

@@ -6,7 +6,7 @@ use quietwheel_core::FieldError;
 use quietwheel_master::config::{ConfigError, RunConfig};
 use quietwheel_master::optimise::{Optimisation, Summary};
 use quietwheel_master::runner::{RunNetwork, default_local_workers, dispatch_options, new_run_id};
-use quietwheel_master::{bench, track_report, wheel_report};
+use quietwheel_master::{bench, perforated_report, track_report, wheel_report};
 use quietwheel_worker::NetworkArgs;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -57,6 +57,10 @@ enum Command {
     /// force, rail receptances and decay rates (CSV, JSON, SVG).
     #[command(alias = "evaluate")]
     Noise(NoiseArgs),
+    /// Modal analysis of a perforated wheel's 3D model (thesis 3.5.1): mode table (CSV,
+    /// JSON) with harmonic, purity and class, the mesh and mode shapes (VTK), drawings of
+    /// the planform and section (SVG). Exit status 3 for an infeasible scheme.
+    PerforatedModal(perforated_report::PerforatedModalArgs),
     /// Print the default modal config (wheel template, modal options, material).
     DefaultModalConfig,
     /// Write the reference and Table 3.2 bound sections (outline files, table, drawing).
@@ -105,6 +109,7 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
         Command::Resume(args) => args.run(),
         Command::RailProfiles(args) => args.run(),
         Command::Modal(args) => args.run(),
+        Command::PerforatedModal(args) => args.run(),
         Command::Fatigue(args) => args.run(),
         Command::Noise(args) => args.run(),
         Command::DefaultModalConfig => {

@@ -11,3 +11,4 @@ pub mod element;
 pub mod material;
 pub mod mesh;
 pub mod rail_slice;
+pub mod solid;

@@ -1,0 +1,173 @@
+//! The perforated wheel of the thesis's first methodology (3.3.1, 3.5.1, 4.3): a base
+//! wheel ([`base`]) with a perforation scheme ([`scheme`]), its three-dimensional mesh of
+//! quadratic wedges ([`mesh`]), the modal analysis by cyclic symmetry ([`modal`]) and the
+//! identification of its modes ([`identify`]). [`PerforatedModes`] runs them in turn.
+
+pub mod base;
+pub mod identify;
+pub mod mesh;
+pub mod modal;
+pub mod scheme;
+
+use crate::fe::material::Material;
+use base::BaseWheel;
+use identify::{ModeClass, identify};
+use mesh::{SectorMesh, SolidMeshError, SolidMeshOptions, sector_mesh};
+use modal::{CyclicError, CyclicSolution, cyclic_modes};
+use scheme::{PerforationScheme, SchemeError};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
+use std::time::{Duration, Instant};
+
+/// The thesis's limit of the modes of a perforated wheel (N_m below 6 kHz, 3.3.1) [Hz].
+pub const MAX_MODE_FREQUENCY: f64 = 6000.0;
+
+/// Options of a perforated wheel's modal analysis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PerforatedModalOptions {
+    pub mesh: SolidMeshOptions,
+    /// Smallest steel ligament between holes, and between a hole and a fillet [m].
+    pub ligament: f64,
+    /// Modes up to this frequency [Hz].
+    pub max_frequency: f64,
+    /// Solve one sector per harmonic where the scheme has a common factor (true), or
+    /// always the whole wheel (the reference path).
+    pub cyclic_symmetry: bool,
+}
+
+impl Default for PerforatedModalOptions {
+    fn default() -> Self {
+        Self {
+            mesh: SolidMeshOptions::default(),
+            ligament: 0.01,
+            max_frequency: MAX_MODE_FREQUENCY,
+            cyclic_symmetry: true,
+        }
+    }
+}
+
+/// One mode of the wheel (a degenerate pair counts once, with `pair` set).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PerforatedMode {
+    pub frequency_hz: f64,
+    /// Sector harmonic k of the cyclic solution.
+    pub sector_harmonic: u32,
+    /// Dominant circumferential harmonic n of the tyre.
+    pub harmonic: u32,
+    /// Share of the tyre's motion in harmonic n.
+    pub purity: f64,
+    pub class: ModeClass,
+    /// Whether the mode is one of a degenerate pair (two modes of the wheel).
+    pub pair: bool,
+}
+
+/// Why a perforated wheel's modal analysis did not give modes.
+#[derive(Debug, thiserror::Error)]
+pub enum PerforatedError {
+    /// The design is infeasible (the death penalty).
+    #[error("infeasible perforation scheme: {0}")]
+    Scheme(#[from] SchemeError),
+    #[error("{0}")]
+    Mesh(#[from] SolidMeshError),
+    #[error("{0}")]
+    Solver(#[from] CyclicError),
+    #[error("option {0}")]
+    Option(crate::field::FieldError),
+}
+
+/// Smallest clearance of a sector's sides from the holes, in hole-edge pieces: below it the
+/// sides would cut slivers and the solver falls back to fewer sectors.
+const SIDE_CLEARANCE: f64 = 0.5;
+
+/// The modal analysis of a perforated wheel.
+#[derive(Clone, Debug)]
+pub struct PerforatedModes {
+    pub sector: SectorMesh,
+    pub solution: CyclicSolution,
+    /// Every mode below the limit, ascending.
+    pub modes: Vec<PerforatedMode>,
+    pub mesh_time: Duration,
+    pub solve_time: Duration,
+}
+
+impl PerforatedModes {
+    /// Meshes and solves `scheme` on `base`.
+    pub fn compute(
+        base: &BaseWheel,
+        scheme: &PerforationScheme,
+        material: &Material,
+        options: &PerforatedModalOptions,
+    ) -> Result<Self, PerforatedError> {
+        if !(options.ligament.is_finite() && (0.0..=0.1).contains(&options.ligament)) {
+            return Err(PerforatedError::Option(crate::field::FieldError::new(
+                "ligament",
+                format!("must lie between 0 and 0.1 m, got {}", options.ligament),
+            )));
+        }
+        if !(options.max_frequency.is_finite() && (1.0..=20_000.0).contains(&options.max_frequency))
+        {
+            return Err(PerforatedError::Option(crate::field::FieldError::new(
+                "max_frequency",
+                format!(
+                    "must lie between 1 and 20000 Hz, got {}",
+                    options.max_frequency
+                ),
+            )));
+        }
+        scheme.check_fit(
+            base.web_inner_radius,
+            base.web_outer_radius,
+            options.ligament,
+        )?;
+        let started = Instant::now();
+        let sectors = if options.cyclic_symmetry {
+            usable_sectors(scheme, &options.mesh)
+        } else {
+            1
+        };
+        let sector = sector_mesh(base, scheme, sectors, &options.mesh)?;
+        let mesh_time = started.elapsed();
+        let solved = Instant::now();
+        let solution = cyclic_modes(&sector, material, options.max_frequency)?;
+        let solve_time = solved.elapsed();
+        let mut modes = Vec::new();
+        for h in &solution.harmonics {
+            for (i, &value) in h.eigenvalues.iter().enumerate() {
+                let identity = identify(&sector, h, i);
+                modes.push(PerforatedMode {
+                    frequency_hz: value.max(0.0).sqrt() / TAU,
+                    sector_harmonic: h.harmonic,
+                    harmonic: identity.harmonic,
+                    purity: identity.purity,
+                    class: identity.class,
+                    pair: h.complex,
+                });
+            }
+        }
+        modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+        Ok(Self {
+            sector,
+            solution,
+            modes,
+            mesh_time,
+            solve_time,
+        })
+    }
+}
+
+/// The sector count for a scheme: its symmetry order, reduced to a divisor whose sector
+/// sides clear the holes (1, the whole wheel, needs no sides). The unperforated wheel
+/// uses 8 sectors.
+pub fn usable_sectors(scheme: &PerforationScheme, options: &SolidMeshOptions) -> u32 {
+    let order = scheme.symmetry_order().unwrap_or(8);
+    let holes = scheme.holes();
+    (2..=order)
+        .rev()
+        .filter(|&g| order.is_multiple_of(g))
+        .find(|&g| mesh::sector_start(&holes, g).1 >= SIDE_CLEARANCE * options.hole_element_size)
+        .unwrap_or(1)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,367 @@
+//! The `perforated-modal` command: the modal analysis of a perforated wheel's 3D model
+//! (thesis 3.5.1, 4.3.1; `quietwheel_core::perforated`) written as a mode table (CSV,
+//! JSON), the mesh of the whole wheel with the mode shapes as point data (legacy VTK,
+//! quadratic wedges, for ParaView) and drawings of the planform with its holes and of the
+//! section with its web band (SVG).
+
+use crate::config::ConfigError;
+use crate::store::write_atomic;
+use anyhow::{Context, Result};
+use quietwheel_core::FieldError;
+use quietwheel_core::fe::material::Material;
+use quietwheel_core::perforated::base::{BaseWeb, BaseWheel};
+use quietwheel_core::perforated::modal::HarmonicSolution;
+use quietwheel_core::perforated::scheme::PerforationScheme;
+use quietwheel_core::perforated::{PerforatedModalOptions, PerforatedModes};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// The options file of the command (every table optional).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PerforatedModalConfig {
+    pub modal: PerforatedModalOptions,
+    pub material: Option<Material>,
+}
+
+/// Arguments of `perforated-modal`.
+#[derive(clap::Args, Debug)]
+pub struct PerforatedModalArgs {
+    /// The perforation scheme, `N:X:R` per layer joined by `+` (hole count, hole-centre
+    /// radius and hole radius in m), or `none`.
+    #[arg(long, default_value = "none")]
+    scheme: String,
+    /// The base section: `straight` or `curved` web (Fig. 3.10, docs/perforated-wheel.md).
+    #[arg(long, default_value = "straight", value_parser = ["straight", "curved"])]
+    web: String,
+    /// Options file: `[modal]` (mesh sizes, ligament, max_frequency, cyclic_symmetry)
+    /// and `[material]`.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Mode shapes written to the VTK file (the lowest ones).
+    #[arg(long, default_value_t = 12)]
+    vtk_modes: usize,
+    #[arg(long, default_value = "perforated-modal")]
+    out: PathBuf,
+}
+
+impl PerforatedModalArgs {
+    pub fn run(self) -> Result<ExitCode> {
+        let scheme = PerforationScheme::parse(&self.scheme)
+            .map_err(|e| ConfigError::Field(FieldError::new("--scheme", e)))?;
+        let config = match &self.config {
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+                    path: path.display().to_string(),
+                    source,
+                })?;
+                toml::from_str::<PerforatedModalConfig>(&text).map_err(|e| ConfigError::Parse {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                })?
+            }
+            None => PerforatedModalConfig::default(),
+        };
+        config
+            .modal
+            .mesh
+            .validate()
+            .map_err(|e| ConfigError::Field(e.within("modal.mesh")))?;
+        let material = config.material.unwrap_or_else(Material::steel);
+        material
+            .validate()
+            .map_err(|e| ConfigError::Field(e.within("material")))?;
+        let web = if self.web == "curved" {
+            BaseWeb::Curved
+        } else {
+            BaseWeb::Straight
+        };
+        let base = BaseWheel::template(web)?;
+        let modes = match PerforatedModes::compute(&base, &scheme, &material, &config.modal) {
+            Ok(modes) => modes,
+            Err(quietwheel_core::perforated::PerforatedError::Scheme(reason)) => {
+                eprintln!("infeasible design: {reason}");
+                return Ok(ExitCode::from(3));
+            }
+            Err(e) => return Err(e.into()),
+        };
+        std::fs::create_dir_all(&self.out)
+            .with_context(|| format!("creating {}", self.out.display()))?;
+        write_report(&base, &scheme, &config, &modes, self.vtk_modes, &self.out)?;
+        let count: usize = modes.modes.iter().map(|m| if m.pair { 2 } else { 1 }).sum();
+        println!(
+            "{count} modes below {:.0} Hz ({} sectors, {} unknowns in the largest harmonic) in {}: mesh {:.0} ms, solve {:.0} ms",
+            config.modal.max_frequency,
+            modes.sector.sectors,
+            modes.solution.largest_problem,
+            self.out.display(),
+            modes.mesh_time.as_secs_f64() * 1e3,
+            modes.solve_time.as_secs_f64() * 1e3,
+        );
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+/// Writes modes.csv, modes.json, wheel.vtk, planform.svg and section.svg into `dir`.
+pub fn write_report(
+    base: &BaseWheel,
+    scheme: &PerforationScheme,
+    config: &PerforatedModalConfig,
+    modes: &PerforatedModes,
+    vtk_modes: usize,
+    dir: &Path,
+) -> Result<()> {
+    let mut csv = String::from("frequency_hz,sector_harmonic,harmonic,purity,class,multiplicity\n");
+    for m in &modes.modes {
+        writeln!(
+            csv,
+            "{:.4},{},{},{:.4},{},{}",
+            m.frequency_hz,
+            m.sector_harmonic,
+            m.harmonic,
+            m.purity,
+            m.class.name(),
+            if m.pair { 2 } else { 1 }
+        )?;
+    }
+    write_atomic(dir, "modes.csv", csv.as_bytes())?;
+    let mesh = &modes.sector.mesh;
+    let summary = serde_json::json!({
+        "scheme": scheme,
+        "options": config.modal,
+        "mesh": {
+            "sectors": modes.sector.sectors,
+            "sector_elements": mesh.elements.len(),
+            "sector_nodes": mesh.nodes.len(),
+            "largest_problem_unknowns": modes.solution.largest_problem,
+            "min_jacobian_ratio": mesh.min_jacobian_ratio(),
+            "wheel_volume_m3": mesh.volume() * modes.sector.sectors as f64,
+        },
+        "timings_ms": {
+            "mesh": modes.mesh_time.as_secs_f64() * 1e3,
+            "element_matrices": modes.solution.timings.element_matrices.as_secs_f64() * 1e3,
+            "assembly": modes.solution.timings.assembly.as_secs_f64() * 1e3,
+            "factorization": modes.solution.timings.factorization.as_secs_f64() * 1e3,
+            "lanczos": modes.solution.timings.lanczos.as_secs_f64() * 1e3,
+        },
+        "modes": modes.modes,
+    });
+    write_atomic(
+        dir,
+        "modes.json",
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    write_atomic(
+        dir,
+        "wheel.vtk",
+        wheel_vtk(base, modes, vtk_modes).as_bytes(),
+    )?;
+    write_atomic(dir, "planform.svg", planform_svg(base, modes).as_bytes())?;
+    write_atomic(dir, "section.svg", section_svg(base).as_bytes())?;
+    Ok(())
+}
+
+/// The whole wheel's mesh (quadratic wedges, VTK cell type 26, whose node order is the
+/// element's) with the lowest `count` mode shapes (real part of the cyclic shape on every
+/// sector) as point vectors.
+fn wheel_vtk(base: &BaseWheel, modes: &PerforatedModes, count: usize) -> String {
+    let sector = &modes.sector;
+    let (full, copies) = sector.full_wheel(base.section.bore_radius);
+    let mesh = &full.mesh;
+    let mut out = String::from(
+        "# vtk DataFile Version 3.0\nquietwheel perforated wheel\nASCII\nDATASET UNSTRUCTURED_GRID\n",
+    );
+    let _ = writeln!(out, "POINTS {} double", mesh.nodes.len());
+    for p in &mesh.nodes {
+        let _ = writeln!(out, "{:.7e} {:.7e} {:.7e}", p[0], p[1], p[2]);
+    }
+    let _ = writeln!(
+        out,
+        "CELLS {} {}",
+        mesh.elements.len(),
+        16 * mesh.elements.len()
+    );
+    for e in &mesh.elements {
+        let ids: Vec<String> = e.iter().map(|n| n.to_string()).collect();
+        let _ = writeln!(out, "15 {}", ids.join(" "));
+    }
+    let _ = writeln!(out, "CELL_TYPES {}", mesh.elements.len());
+    for _ in &mesh.elements {
+        out.push_str("26\n");
+    }
+    let _ = writeln!(out, "POINT_DATA {}", mesh.nodes.len());
+    // The lowest modes with the harmonic solution each comes from.
+    let mut chosen: Vec<(&HarmonicSolution, usize, f64)> = modes
+        .solution
+        .harmonics
+        .iter()
+        .flat_map(|h| {
+            h.eigenvalues
+                .iter()
+                .enumerate()
+                .map(move |(i, &l)| (h, i, l))
+        })
+        .collect();
+    chosen.sort_by(|a, b| a.2.total_cmp(&b.2));
+    let nodes = sector.mesh.nodes.len();
+    let alpha = std::f64::consts::TAU / sector.sectors as f64;
+    for (number, (harmonic, i, value)) in chosen.into_iter().take(count).enumerate() {
+        let shape = &harmonic.shapes[i];
+        let mut field = vec![[0.0f64; 3]; mesh.nodes.len()];
+        for (s, ids) in copies.iter().enumerate() {
+            let turn = alpha * s as f64;
+            let phase = harmonic.harmonic as f64 * turn;
+            let (c, sn) = (turn.cos(), turn.sin());
+            for (n, &target) in ids.iter().enumerate() {
+                let re = [shape[3 * n], shape[3 * n + 1], shape[3 * n + 2]];
+                let im = if harmonic.complex {
+                    [
+                        shape[3 * nodes + 3 * n],
+                        shape[3 * nodes + 3 * n + 1],
+                        shape[3 * nodes + 3 * n + 2],
+                    ]
+                } else {
+                    [0.0; 3]
+                };
+                let u: Vec<f64> = (0..3)
+                    .map(|d| phase.cos() * re[d] - phase.sin() * im[d])
+                    .collect();
+                field[target] = [c * u[0] - sn * u[1], sn * u[0] + c * u[1], u[2]];
+            }
+        }
+        let _ = writeln!(
+            out,
+            "VECTORS mode_{:02}_{:.1}Hz double",
+            number + 1,
+            value.max(0.0).sqrt() / std::f64::consts::TAU
+        );
+        for u in field {
+            let _ = writeln!(out, "{:.6e} {:.6e} {:.6e}", u[0], u[1], u[2]);
+        }
+    }
+    out
+}
+
+/// The web's planform: band circles, holes, and the sector's sides.
+fn planform_svg(base: &BaseWheel, modes: &PerforatedModes) -> String {
+    let size = 600.0;
+    let radius = base.section.wheel_radius;
+    let scale = 0.45 * size / radius;
+    let (cx, cy) = (0.5 * size, 0.5 * size);
+    let mut svg = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{size}\" height=\"{size}\" viewBox=\"0 0 {size} {size}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    );
+    let circle = |svg: &mut String, r: f64, x: f64, y: f64, style: &str| {
+        let _ = writeln!(
+            svg,
+            "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"{:.2}\" {style}/>",
+            cx + scale * x,
+            cy - scale * y,
+            scale * r
+        );
+    };
+    circle(
+        &mut svg,
+        radius,
+        0.0,
+        0.0,
+        "fill=\"#d9d9d9\" stroke=\"black\"",
+    );
+    circle(
+        &mut svg,
+        base.web_outer_radius,
+        0.0,
+        0.0,
+        "fill=\"#eeeeee\" stroke=\"#555\" stroke-dasharray=\"4 3\"",
+    );
+    circle(
+        &mut svg,
+        base.web_inner_radius,
+        0.0,
+        0.0,
+        "fill=\"#d9d9d9\" stroke=\"#555\" stroke-dasharray=\"4 3\"",
+    );
+    circle(
+        &mut svg,
+        base.section.bore_radius,
+        0.0,
+        0.0,
+        "fill=\"white\" stroke=\"black\"",
+    );
+    let (full, _) = modes.sector.full_wheel(base.section.bore_radius);
+    for hole in &full.holes {
+        circle(
+            &mut svg,
+            hole.radius,
+            hole.centre.0,
+            hole.centre.1,
+            "fill=\"white\" stroke=\"black\"",
+        );
+    }
+    if modes.sector.sectors > 1 {
+        for angle in [
+            modes.sector.start_angle,
+            modes.sector.start_angle + std::f64::consts::TAU / modes.sector.sectors as f64,
+        ] {
+            let (a, b) = (base.web_inner_radius, base.web_outer_radius);
+            let _ = writeln!(
+                svg,
+                "<line x1=\"{:.2}\" y1=\"{:.2}\" x2=\"{:.2}\" y2=\"{:.2}\" stroke=\"#c00\"/>",
+                cx + scale * a * angle.cos(),
+                cy - scale * a * angle.sin(),
+                cx + scale * b * angle.cos(),
+                cy - scale * b * angle.sin()
+            );
+        }
+    }
+    let _ = writeln!(
+        svg,
+        "<text x=\"10\" y=\"20\" font-size=\"13\">planform: web band {:.3}-{:.3} m (dashed), {} holes, sector of 1/{} (red)</text>\n</svg>",
+        base.web_inner_radius,
+        base.web_outer_radius,
+        full.holes.len(),
+        modes.sector.sectors
+    );
+    svg
+}
+
+/// The section (z right, r up) with the web band's radii.
+fn section_svg(base: &BaseWheel) -> String {
+    let polygon = base.section.outline.polygon(0.001);
+    let (zmin, zmax) = polygon
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
+    let rmax = base.section.wheel_radius + 0.05;
+    let (width, height) = (360.0, 720.0);
+    let scale = (height - 40.0) / rmax;
+    let x = |z: f64| 20.0 + scale * (z - zmin);
+    let y = |r: f64| height - 20.0 - scale * r;
+    let points: Vec<String> = polygon
+        .iter()
+        .map(|p| format!("{:.2},{:.2}", x(p.0), y(p.1)))
+        .collect();
+    let mut svg = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<polygon points=\"{}\" fill=\"#d9d9d9\" stroke=\"black\"/>\n",
+        points.join(" ")
+    );
+    for r in [base.web_inner_radius, base.web_outer_radius] {
+        let _ = writeln!(
+            svg,
+            "<line x1=\"{:.2}\" y1=\"{:.2}\" x2=\"{:.2}\" y2=\"{:.2}\" stroke=\"#c00\" stroke-dasharray=\"4 3\"/>",
+            x(zmin) - 10.0,
+            y(r),
+            x(zmax) + 10.0,
+            y(r)
+        );
+    }
+    let _ = writeln!(
+        svg,
+        "<text x=\"10\" y=\"16\" font-size=\"12\">section (z across, r up); web band {:.3}-{:.3} m</text>\n</svg>",
+        base.web_inner_radius, base.web_outer_radius
+    );
+    svg
+}
