@@ -558,4 +558,47 @@ fn perforated_modal_command_writes_modes_mesh_and_drawings() {
         ],
         "modal.mesh.web_layers",
     );
+    std::fs::write(&bad, "[modal]\nligament = -0.01\n").unwrap();
+    assert_refused(
+        &[
+            "perforated-modal",
+            "--config",
+            bad.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        "modal.ligament",
+    );
+    // The unperforated wheel beside the axisymmetric model of its section.
+    let run = master(&[
+        "perforated-modal",
+        "--config",
+        config.to_str().unwrap(),
+        "--compare-axisymmetric",
+        "0.02",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_success(&run);
+    let comparison = std::fs::read_to_string(out.join("comparison.csv")).unwrap();
+    let differences: Vec<f64> = comparison
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(differences.len() >= 8, "{comparison}");
+    // Even this coarse 3D mesh is within 0.6 % of the axisymmetric model, mode by mode.
+    assert!(differences.iter().all(|d| d.abs() < 2.0), "{comparison}");
+    assert_refused(
+        &[
+            "perforated-modal",
+            "--scheme",
+            "6:0.26:0.03",
+            "--compare-axisymmetric",
+            "0.005",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        "--compare-axisymmetric",
+    );
 }

@@ -118,10 +118,9 @@ fn issue(dir: &Path, ca: &str, names: &[&str]) {
     }
 }
 
-/// A Zenoh configuration: QUIC with mutual certificates against `ca`, this side's
-/// certificate `name`; listening on or connecting to `endpoint`.
-fn tls_config(dir: &Path, file: &str, ca: &str, name: &str, listen: bool, endpoint: &str) {
-    let path = |f: String| dir.join(f).display().to_string();
+/// A Zenoh peer configuration without scouting, listening on or connecting to
+/// `endpoint`, with the `transport` section given (JSON5 body), written to `dir/file`.
+fn peer_config(dir: &Path, file: &str, listen: bool, endpoint: &str, transport: &str) {
     let (listen, connect) = if listen {
         (format!("[\"{endpoint}\"]"), "[]".to_string())
     } else {
@@ -133,19 +132,29 @@ fn tls_config(dir: &Path, file: &str, ca: &str, name: &str, listen: bool, endpoi
   scouting: {{ multicast: {{ enabled: false }}, gossip: {{ enabled: false }} }},
   listen: {{ endpoints: {listen} }},
   connect: {{ endpoints: {connect} }},
-  transport: {{ link: {{ tls: {{
+  transport: {transport},
+}}
+"#
+    );
+    std::fs::write(dir.join(file), text).unwrap();
+}
+
+/// A Zenoh configuration: QUIC with mutual certificates against `ca`, this side's
+/// certificate `name`; listening on or connecting to `endpoint`.
+fn tls_config(dir: &Path, file: &str, ca: &str, name: &str, listen: bool, endpoint: &str) {
+    let path = |f: String| dir.join(f).display().to_string();
+    let transport = format!(
+        r#"{{ link: {{ tls: {{
     root_ca_certificate: "{ca}",
     enable_mtls: true,
     listen_private_key: "{key}", listen_certificate: "{cert}",
     connect_private_key: "{key}", connect_certificate: "{cert}",
-  }} }} }},
-}}
-"#,
+  }} }} }}"#,
         ca = path(format!("{ca}.pem")),
         key = path(format!("{name}.key")),
         cert = path(format!("{name}.pem")),
     );
-    std::fs::write(dir.join(file), text).unwrap();
+    peer_config(dir, file, listen, endpoint, &transport);
 }
 
 /// A Zenoh configuration with user/password authentication over TCP.
@@ -157,23 +166,11 @@ fn password_config(
     listen: bool,
     endpoint: &str,
 ) {
-    let (listen, connect) = if listen {
-        (format!("[\"{endpoint}\"]"), "[]".to_string())
-    } else {
-        ("[]".to_string(), format!("[\"{endpoint}\"]"))
-    };
-    let text = format!(
-        r#"{{
-  mode: "peer",
-  scouting: {{ multicast: {{ enabled: false }}, gossip: {{ enabled: false }} }},
-  listen: {{ endpoints: {listen} }},
-  connect: {{ endpoints: {connect} }},
-  transport: {{ auth: {{ usrpwd: {{ user: "{user}", password: "{password}", dictionary_file: "{dictionary}" }} }} }},
-}}
-"#,
+    let transport = format!(
+        r#"{{ auth: {{ usrpwd: {{ user: "{user}", password: "{password}", dictionary_file: "{dictionary}" }} }} }}"#,
         dictionary = dir.join("users.txt").display()
     );
-    std::fs::write(dir.join(file), text).unwrap();
+    peer_config(dir, file, listen, endpoint, &transport);
 }
 
 fn zenoh_config_flag(dir: &Path, file: &str) -> Vec<String> {

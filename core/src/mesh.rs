@@ -348,22 +348,49 @@ fn triangulate(
     min_angle_deg: f64,
     budget: usize,
 ) -> Result<Vec<[[f64; 2]; 3]>, MeshError> {
-    let outcome = std::panic::catch_unwind(|| {
+    triangulate_loops(
+        &[points],
+        seeds,
+        None,
+        area_limit,
+        max_edge,
+        min_angle_deg,
+        budget,
+    )
+}
+
+/// As [`triangulate`] for a region bounded by several loops (even-odd: holes excluded).
+/// With `kept_piece`, the boundary pieces it names (from one loop point to the next) are
+/// kept whole: the refinement splits none of them and no midpoint is put on one.
+fn triangulate_loops(
+    loops: &[&[(f64, f64)]],
+    seeds: &[(f64, f64)],
+    kept_piece: Option<&dyn Fn([f64; 2], [f64; 2]) -> bool>,
+    area_limit: f64,
+    max_edge: f64,
+    min_angle_deg: f64,
+    budget: usize,
+) -> Result<Vec<[[f64; 2]; 3]>, MeshError> {
+    let failed = |e: spade::InsertionError| MeshError::Triangulation(format!("{e:?}"));
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
-        cdt.add_constraint_edges(points.iter().map(|&(x, y)| Point2::new(x, y)), true)
-            .map_err(|e| MeshError::Triangulation(format!("{e:?}")))?;
+        for points in loops {
+            cdt.add_constraint_edges(points.iter().map(|&(x, y)| Point2::new(x, y)), true)
+                .map_err(failed)?;
+        }
         for &(x, y) in seeds {
-            cdt.insert(Point2::new(x, y))
-                .map_err(|e| MeshError::Triangulation(format!("{e:?}")))?;
+            cdt.insert(Point2::new(x, y)).map_err(failed)?;
         }
         for _round in 0..64 {
-            let result = cdt.refine(
-                RefinementParameters::<f64>::new()
-                    .with_max_allowed_area(area_limit)
-                    .with_angle_limit(AngleLimit::from_deg(min_angle_deg))
-                    .exclude_outer_faces(true)
-                    .with_max_additional_vertices(budget),
-            );
+            let mut parameters = RefinementParameters::<f64>::new()
+                .with_max_allowed_area(area_limit)
+                .with_angle_limit(AngleLimit::from_deg(min_angle_deg))
+                .exclude_outer_faces(true)
+                .with_max_additional_vertices(budget);
+            if kept_piece.is_some() {
+                parameters = parameters.keep_constraint_edges();
+            }
+            let result = cdt.refine(parameters);
             if !result.refinement_complete {
                 return Err(MeshError::Incomplete(budget));
             }
@@ -382,7 +409,10 @@ fn triangulate(
             let mut midpoints: Vec<(u64, u64)> = triangles
                 .iter()
                 .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
-                .filter(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) > 1.0001 * max_edge)
+                .filter(|(a, b)| {
+                    (a[0] - b[0]).hypot(a[1] - b[1]) > 1.0001 * max_edge
+                        && !kept_piece.is_some_and(|kept| kept(*a, *b))
+                })
                 .map(|(a, b)| {
                     (
                         (0.5 * (a[0] + b[0])).to_bits(),
@@ -397,13 +427,13 @@ fn triangulate(
             midpoints.dedup();
             for (x, y) in midpoints {
                 cdt.insert(Point2::new(f64::from_bits(x), f64::from_bits(y)))
-                    .map_err(|e| MeshError::Triangulation(format!("{e:?}")))?;
+                    .map_err(failed)?;
             }
         }
         Err(MeshError::Triangulation(format!(
             "could not bring every edge below {max_edge} m"
         )))
-    });
+    }));
     outcome.unwrap_or_else(|_| {
         Err(MeshError::Triangulation(
             "the triangulation library failed on this outline (nearly touching edges?)".into(),

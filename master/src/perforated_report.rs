@@ -10,9 +10,11 @@ use anyhow::{Context, Result};
 use quietwheel_core::FieldError;
 use quietwheel_core::fe::material::Material;
 use quietwheel_core::perforated::base::{BaseWeb, BaseWheel};
+use quietwheel_core::perforated::mesh::SectorMesh;
 use quietwheel_core::perforated::modal::HarmonicSolution;
 use quietwheel_core::perforated::scheme::PerforationScheme;
 use quietwheel_core::perforated::{PerforatedModalOptions, PerforatedModes};
+use quietwheel_core::wheel::modal::{ModalOptions, ModeSelection, WheelModel};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -43,6 +45,10 @@ pub struct PerforatedModalArgs {
     /// Mode shapes written to the VTK file (the lowest ones).
     #[arg(long, default_value_t = 12)]
     vtk_modes: usize,
+    /// Also solve the axisymmetric model of the same (unperforated) section with elements
+    /// of this size [m] and write the two spectra side by side (comparison.csv).
+    #[arg(long, value_name = "H")]
+    compare_axisymmetric: Option<f64>,
     #[arg(long, default_value = "perforated-modal")]
     out: PathBuf,
 }
@@ -66,9 +72,22 @@ impl PerforatedModalArgs {
         };
         config
             .modal
-            .mesh
             .validate()
-            .map_err(|e| ConfigError::Field(e.within("modal.mesh")))?;
+            .map_err(|e| ConfigError::Field(e.within("modal")))?;
+        if let Some(h) = self.compare_axisymmetric {
+            let refused = |message: String| {
+                ConfigError::Field(FieldError::new("--compare-axisymmetric", message))
+            };
+            if !scheme.layers.is_empty() {
+                return Err(refused(
+                    "needs --scheme none (a perforated wheel is not axisymmetric)".into(),
+                )
+                .into());
+            }
+            if !(h.is_finite() && (0.001..=0.05).contains(&h)) {
+                return Err(refused(format!("must lie between 0.001 and 0.05 m, got {h}")).into());
+            }
+        }
         let material = config.material.unwrap_or_else(Material::steel);
         material
             .validate()
@@ -90,6 +109,9 @@ impl PerforatedModalArgs {
         std::fs::create_dir_all(&self.out)
             .with_context(|| format!("creating {}", self.out.display()))?;
         write_report(&base, &scheme, &config, &modes, self.vtk_modes, &self.out)?;
+        if let Some(h) = self.compare_axisymmetric {
+            compare_axisymmetric(&base, &material, &config, &modes, h, &self.out)?;
+        }
         let count: usize = modes.modes.iter().map(|m| if m.pair { 2 } else { 1 }).sum();
         println!(
             "{count} modes below {:.0} Hz ({} sectors, {} unknowns in the largest harmonic) in {}: mesh {:.0} ms, solve {:.0} ms",
@@ -102,6 +124,53 @@ impl PerforatedModalArgs {
         );
         Ok(ExitCode::SUCCESS)
     }
+}
+
+/// Solves the axisymmetric model of the base section (elements of size `h`, harmonics up
+/// to 40, every mode below the limit) and writes both spectra in ascending order, each
+/// n >= 1 axisymmetric mode counted twice, with their difference (comparison.csv); prints
+/// the largest difference.
+fn compare_axisymmetric(
+    base: &BaseWheel,
+    material: &Material,
+    config: &PerforatedModalConfig,
+    modes: &PerforatedModes,
+    h: f64,
+    dir: &Path,
+) -> Result<()> {
+    let options = ModalOptions {
+        max_element_size: h,
+        max_harmonic: 40,
+        modes: ModeSelection::Below {
+            frequency_hz: config.modal.max_frequency,
+        },
+        ..ModalOptions::default()
+    };
+    let solution = WheelModel::new(&base.section, material, &options)?.solve()?;
+    let mut axisymmetric: Vec<(f64, u32)> = solution
+        .modes
+        .iter()
+        .flat_map(|m| std::iter::repeat_n((m.frequency_hz, m.nodal_diameters), m.multiplicity))
+        .collect();
+    axisymmetric.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let solid = modes.solution.wheel_frequencies();
+    let mut csv = String::from(
+        "mode,frequency_3d_hz,frequency_axisymmetric_hz,harmonic_axisymmetric,difference_percent\n",
+    );
+    let mut worst: f64 = 0.0;
+    for (i, (f, &(g, n))) in solid.iter().zip(&axisymmetric).enumerate() {
+        let difference = 100.0 * (f / g - 1.0);
+        worst = worst.max(difference.abs());
+        writeln!(csv, "{},{f:.4},{g:.4},{n},{difference:.4}", i + 1)?;
+    }
+    write_atomic(dir, "comparison.csv", csv.as_bytes())?;
+    println!(
+        "3D {} modes, axisymmetric (h = {h} m) {} modes below {:.0} Hz; largest difference in order {worst:.3} %",
+        solid.len(),
+        axisymmetric.len(),
+        config.modal.max_frequency
+    );
+    Ok(())
 }
 
 /// Writes modes.csv, modes.json, wheel.vtk, planform.svg and section.svg into `dir`.
@@ -136,7 +205,7 @@ pub fn write_report(
             "sector_elements": mesh.elements.len(),
             "sector_nodes": mesh.nodes.len(),
             "largest_problem_unknowns": modes.solution.largest_problem,
-            "min_jacobian_ratio": mesh.min_jacobian_ratio(),
+            "min_jacobian_ratio": modes.sector.min_jacobian_ratio,
             "wheel_volume_m3": mesh.volume() * modes.sector.sectors as f64,
         },
         "timings_ms": {
@@ -153,12 +222,17 @@ pub fn write_report(
         "modes.json",
         serde_json::to_string_pretty(&summary)?.as_bytes(),
     )?;
+    let whole = modes.sector.full_wheel(base.section.bore_radius);
     write_atomic(
         dir,
         "wheel.vtk",
-        wheel_vtk(base, modes, vtk_modes).as_bytes(),
+        wheel_vtk(&whole, modes, vtk_modes).as_bytes(),
     )?;
-    write_atomic(dir, "planform.svg", planform_svg(base, modes).as_bytes())?;
+    write_atomic(
+        dir,
+        "planform.svg",
+        planform_svg(base, &whole.0, modes).as_bytes(),
+    )?;
     write_atomic(dir, "section.svg", section_svg(base).as_bytes())?;
     Ok(())
 }
@@ -166,9 +240,12 @@ pub fn write_report(
 /// The whole wheel's mesh (quadratic wedges, VTK cell type 26, whose node order is the
 /// element's) with the lowest `count` mode shapes (real part of the cyclic shape on every
 /// sector) as point vectors.
-fn wheel_vtk(base: &BaseWheel, modes: &PerforatedModes, count: usize) -> String {
+fn wheel_vtk(
+    (full, copies): &(SectorMesh, Vec<Vec<usize>>),
+    modes: &PerforatedModes,
+    count: usize,
+) -> String {
     let sector = &modes.sector;
-    let (full, copies) = sector.full_wheel(base.section.bore_radius);
     let mesh = &full.mesh;
     let mut out = String::from(
         "# vtk DataFile Version 3.0\nquietwheel perforated wheel\nASCII\nDATASET UNSTRUCTURED_GRID\n",
@@ -245,7 +322,7 @@ fn wheel_vtk(base: &BaseWheel, modes: &PerforatedModes, count: usize) -> String 
 }
 
 /// The web's planform: band circles, holes, and the sector's sides.
-fn planform_svg(base: &BaseWheel, modes: &PerforatedModes) -> String {
+fn planform_svg(base: &BaseWheel, full: &SectorMesh, modes: &PerforatedModes) -> String {
     let size = 600.0;
     let radius = base.section.wheel_radius;
     let scale = 0.45 * size / radius;
@@ -290,7 +367,6 @@ fn planform_svg(base: &BaseWheel, modes: &PerforatedModes) -> String {
         0.0,
         "fill=\"white\" stroke=\"black\"",
     );
-    let (full, _) = modes.sector.full_wheel(base.section.bore_radius);
     for hole in &full.holes {
         circle(
             &mut svg,

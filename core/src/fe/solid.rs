@@ -220,19 +220,23 @@ pub fn wedge_matrices(x: &[[f64; 3]; WEDGE_NODES], material: &Material) -> Wedge
     }
 }
 
+/// The volume of the wedge with node coordinates `x` [m^3] (exact for straight edges).
+pub fn wedge_volume(x: &[[f64; 3]; WEDGE_NODES]) -> f64 {
+    wedge_gauss_rule()
+        .iter()
+        .map(|&(xi, eta, zeta, w)| w * wedge_point(x, xi, eta, zeta).jacobian)
+        .sum()
+}
+
 /// The smallest ratio, over the corners and Gauss points, of the wedge's Jacobian
 /// determinant to its mean (volume / reference volume): 1 for an undistorted prism, near
 /// 0 for a nearly degenerate element, negative for an inverted one.
 pub fn wedge_jacobian_ratio(x: &[[f64; 3]; WEDGE_NODES]) -> f64 {
-    let rule = wedge_gauss_rule();
-    let volume: f64 = rule
-        .iter()
-        .map(|&(xi, eta, zeta, w)| w * wedge_point(x, xi, eta, zeta).jacobian)
-        .sum();
     // The reference wedge's volume is 1 (half a unit triangle times a length of 2).
-    let mean = volume;
+    let mean = wedge_volume(x);
     let corners = wedge_node_coordinates();
-    rule.iter()
+    wedge_gauss_rule()
+        .iter()
         .map(|&(xi, eta, zeta, _)| (xi, eta, zeta))
         .chain(corners[..6].iter().map(|c| (c[0], c[1], c[2])))
         .map(|(xi, eta, zeta)| wedge_point(x, xi, eta, zeta).jacobian / mean)
@@ -318,6 +322,7 @@ mod tests {
         let material = Material::steel();
         let m = wedge_matrices(&x, &material);
         assert!((m.volume - 0.015).abs() < 1e-15);
+        assert!((wedge_volume(&x) - 0.015).abs() < 1e-15);
         let total: f64 = m.nodal_mass.iter().sum();
         assert!((total - material.density * 0.015).abs() < 1e-10 * total);
         assert!((wedge_jacobian_ratio(&x) - 1.0).abs() < 1e-12);

@@ -9,14 +9,11 @@
 //! refined for the angle and area limits with the constraint edges kept (the `spade`
 //! crate), then mid-side nodes, those of pieces on a circle moved onto it.
 
-use super::{MeshError, inside_polygon, offset_from_piece};
+use super::{MeshError, inside_polygon, offset_from_piece, triangulate_loops};
 use crate::fe::element::Element;
 use crate::fe::mesh::Mesh;
 use crate::geometry::Circle;
-use spade::{
-    AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
-};
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 
 /// One closed boundary loop: piece `i` runs from `points[i]` to `points[i + 1]` (the last
 /// to the first) and lies on `circles[i]` if that is given.
@@ -80,22 +77,17 @@ pub fn mesh_region(loops: &[BoundaryLoop], h: f64, min_angle_deg: f64) -> Result
     let area_limit = 0.25 * 3f64.sqrt() * h * h;
     let boundary_points: usize = polygons.iter().map(Vec::len).sum();
     let budget = 8 * seeds.len() + 10 * boundary_points + 1000;
-    let triangles = std::panic::catch_unwind(|| {
-        triangulate_kept(
-            &polygons,
-            &seeds,
-            &pieces,
-            area_limit,
-            h,
-            min_angle_deg,
-            budget,
-        )
-    })
-    .unwrap_or_else(|_| {
-        Err(MeshError::Triangulation(
-            "the triangulation library failed on this region (nearly touching loops?)".into(),
-        ))
-    })?;
+    let outlines: Vec<&[(f64, f64)]> = polygons.iter().map(Vec::as_slice).collect();
+    let is_piece = |a: [f64; 2], b: [f64; 2]| pieces.contains_key(&edge_key(a, b));
+    let triangles = triangulate_loops(
+        &outlines,
+        &seeds,
+        Some(&is_piece),
+        area_limit,
+        h,
+        min_angle_deg,
+        budget,
+    )?;
     Ok(quadratic_mesh(&triangles, &pieces))
 }
 
@@ -128,79 +120,6 @@ fn region_seeds(loops: &[Vec<(f64, f64)>], spacing: f64) -> Vec<(f64, f64)> {
 }
 
 type PieceMap = HashMap<((u64, u64), (u64, u64)), Option<Circle>>;
-
-/// The refined constrained triangulation (corner coordinates of the triangles inside).
-fn triangulate_kept(
-    loops: &[Vec<(f64, f64)>],
-    seeds: &[(f64, f64)],
-    pieces: &PieceMap,
-    area_limit: f64,
-    max_edge: f64,
-    min_angle_deg: f64,
-    budget: usize,
-) -> Result<Vec<[[f64; 2]; 3]>, MeshError> {
-    let failed = |e: spade::InsertionError| MeshError::Triangulation(format!("{e:?}"));
-    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
-    for l in loops {
-        cdt.add_constraint_edges(l.iter().map(|&(x, y)| Point2::new(x, y)), true)
-            .map_err(failed)?;
-    }
-    for &(x, y) in seeds {
-        cdt.insert(Point2::new(x, y)).map_err(failed)?;
-    }
-    for _round in 0..64 {
-        let result = cdt.refine(
-            RefinementParameters::<f64>::new()
-                .with_max_allowed_area(area_limit)
-                .with_angle_limit(AngleLimit::from_deg(min_angle_deg))
-                .exclude_outer_faces(true)
-                .keep_constraint_edges()
-                .with_max_additional_vertices(budget),
-        );
-        if !result.refinement_complete {
-            return Err(MeshError::Incomplete(budget));
-        }
-        let excluded: HashSet<_> = result.excluded_faces.into_iter().collect();
-        let triangles: Vec<[[f64; 2]; 3]> = cdt
-            .inner_faces()
-            .filter(|f| !excluded.contains(&f.fix()))
-            .map(|f| {
-                f.vertices().map(|v| {
-                    let p = v.position();
-                    [p.x, p.y]
-                })
-            })
-            .collect();
-        // Interior edges longer than the limit get their midpoints (boundary pieces are
-        // the caller's and stay as they are).
-        let mut midpoints: Vec<(u64, u64)> = triangles
-            .iter()
-            .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
-            .filter(|(a, b)| {
-                (a[0] - b[0]).hypot(a[1] - b[1]) > 1.0001 * max_edge
-                    && !pieces.contains_key(&edge_key(*a, *b))
-            })
-            .map(|(a, b)| {
-                (
-                    (0.5 * (a[0] + b[0])).to_bits(),
-                    (0.5 * (a[1] + b[1])).to_bits(),
-                )
-            })
-            .collect();
-        if midpoints.is_empty() {
-            return Ok(triangles);
-        }
-        midpoints.sort_unstable();
-        midpoints.dedup();
-        for (x, y) in midpoints {
-            cdt.insert(Point2::new(f64::from_bits(x), f64::from_bits(y)))
-                .map_err(failed)?;
-        }
-    }
-    Err(MeshError::Triangulation(format!(
-        "could not bring every edge below {max_edge} m"
-    )))
-}
 
 /// Numbers the corners, orients the triangles counter-clockwise and adds the mid-side
 /// nodes (on the circle of a boundary piece that has one).
@@ -242,6 +161,7 @@ fn quadratic_mesh(triangles: &[[[f64; 2]; 3]], pieces: &PieceMap) -> Mesh {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::collections::HashSet;
 
     /// A square of side 1 divided into 10 pieces a side, with a hole of radius 0.2.
     fn square_with_hole() -> Vec<BoundaryLoop> {

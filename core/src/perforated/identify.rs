@@ -93,13 +93,7 @@ pub fn identify(sector: &SectorMesh, solution: &HarmonicSolution, index: usize) 
         .max_by(|a, b| a.1.iter().sum::<f64>().total_cmp(&b.1.iter().sum::<f64>()))
         .map(|(o, p)| (o, *p))
         .unwrap_or((0, [0.0; 3]));
-    let class = if parts[2] >= parts[0] && parts[2] >= parts[1] {
-        ModeClass::Axial
-    } else if parts[0] >= parts[1] {
-        ModeClass::Radial
-    } else {
-        ModeClass::Circumferential
-    };
+    let class = ModeClass::dominant(parts);
     ModeIdentity {
         harmonic: order as u32,
         purity: if total > 0.0 {

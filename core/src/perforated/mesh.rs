@@ -17,8 +17,7 @@
 
 use super::base::BaseWheel;
 use super::scheme::{Hole, PerforationScheme};
-use crate::fe::material::Material;
-use crate::fe::solid::{WEDGE_NODES, wedge_jacobian_ratio, wedge_matrices};
+use crate::fe::solid::{WEDGE_NODES, wedge_jacobian_ratio, wedge_volume};
 use crate::field::FieldError;
 use crate::geometry::Circle;
 use crate::mesh::MeshError;
@@ -121,20 +120,9 @@ impl SolidMesh {
 
     /// Total volume [m^3] (by the elements' Gauss rules).
     pub fn volume(&self) -> f64 {
-        let material = Material {
-            density: 1.0,
-            ..Material::steel()
-        };
         (0..self.elements.len())
-            .map(|e| wedge_matrices(&self.element_coordinates(e), &material).volume)
+            .map(|e| wedge_volume(&self.element_coordinates(e)))
             .sum()
-    }
-
-    /// The smallest Jacobian ratio of any element (1 for undistorted prisms).
-    pub fn min_jacobian_ratio(&self) -> f64 {
-        (0..self.elements.len())
-            .map(|e| wedge_jacobian_ratio(&self.element_coordinates(e)))
-            .fold(f64::INFINITY, f64::min)
     }
 }
 
@@ -158,6 +146,8 @@ pub struct SectorMesh {
     pub ring_angles: Vec<f64>,
     /// The holes inside the sector.
     pub holes: Vec<Hole>,
+    /// The smallest Jacobian ratio of any element (1 for undistorted prisms).
+    pub min_jacobian_ratio: f64,
 }
 
 /// Nodes identified by position (within 1e-9 m).
@@ -264,6 +254,34 @@ pub fn sector_start(holes: &[Hole], sectors: u32) -> (f64, f64) {
     best
 }
 
+/// The wedge over the 6-node triangle `t` from level `lower` to level `lower + 2` of a
+/// revolution or a sweep (levels count half steps; `lower + 1` holds the vertical edges'
+/// mid nodes), `node(triangle node, level)` being the node there.
+fn layered_wedge(
+    t: &[usize],
+    lower: usize,
+    node: &mut impl FnMut(usize, usize) -> usize,
+) -> [usize; WEDGE_NODES] {
+    let (upper, middle) = (lower + 2, lower + 1);
+    [
+        node(t[0], lower),
+        node(t[1], lower),
+        node(t[2], lower),
+        node(t[0], upper),
+        node(t[1], upper),
+        node(t[2], upper),
+        node(t[3], lower),
+        node(t[4], lower),
+        node(t[5], lower),
+        node(t[3], upper),
+        node(t[4], upper),
+        node(t[5], upper),
+        node(t[0], middle),
+        node(t[1], middle),
+        node(t[2], middle),
+    ]
+}
+
 /// Steps of at most `h` over a length.
 fn steps(length: f64, h: f64) -> usize {
     ((length / h).ceil() as usize).max(1)
@@ -330,24 +348,7 @@ pub fn sector_mesh(
         for element in &section.elements {
             let n: Vec<usize> = element.iter().copied().collect();
             for j in 0..m {
-                let (q0, q1, qm) = (2 * j, 2 * j + 2, 2 * j + 1);
-                let wedge = [
-                    id(n[0], q0, &mut merger),
-                    id(n[1], q0, &mut merger),
-                    id(n[2], q0, &mut merger),
-                    id(n[0], q1, &mut merger),
-                    id(n[1], q1, &mut merger),
-                    id(n[2], q1, &mut merger),
-                    id(n[3], q0, &mut merger),
-                    id(n[4], q0, &mut merger),
-                    id(n[5], q0, &mut merger),
-                    id(n[3], q1, &mut merger),
-                    id(n[4], q1, &mut merger),
-                    id(n[5], q1, &mut merger),
-                    id(n[0], qm, &mut merger),
-                    id(n[1], qm, &mut merger),
-                    id(n[2], qm, &mut merger),
-                ];
+                let wedge = layered_wedge(&n, 2 * j, &mut |s, q| id(s, q, &mut merger));
                 elements.push(wedge);
                 parts.push(part);
             }
@@ -387,6 +388,8 @@ pub fn sector_mesh(
         loops.push(BoundaryLoop::circle(origin(r_b), m_b, start));
         loops.push(BoundaryLoop::circle(origin(r_a), m_a, start));
     } else {
+        // A side may pass a hole at half a hole piece (`super::SIDE_CLEARANCE`): its pieces
+        // are kept within twice the hole's so the triangles between stay shaped.
         let n_side = steps(
             r_b - r_a,
             options
@@ -453,24 +456,7 @@ pub fn sector_mesh(
     for element in &planform.elements {
         let n: Vec<usize> = element.iter().copied().collect();
         for k in 0..layers {
-            let (l0, l1, lm) = (2 * k, 2 * k + 2, 2 * k + 1);
-            let wedge = [
-                id(n[0], l0, &mut merger),
-                id(n[1], l0, &mut merger),
-                id(n[2], l0, &mut merger),
-                id(n[0], l1, &mut merger),
-                id(n[1], l1, &mut merger),
-                id(n[2], l1, &mut merger),
-                id(n[3], l0, &mut merger),
-                id(n[4], l0, &mut merger),
-                id(n[5], l0, &mut merger),
-                id(n[3], l1, &mut merger),
-                id(n[4], l1, &mut merger),
-                id(n[5], l1, &mut merger),
-                id(n[0], lm, &mut merger),
-                id(n[1], lm, &mut merger),
-                id(n[2], lm, &mut merger),
-            ];
+            let wedge = layered_wedge(&n, 2 * k, &mut |p, l| id(p, l, &mut merger));
             elements.push(wedge);
             parts.push(Part::Web);
         }
@@ -481,7 +467,7 @@ pub fn sector_mesh(
         elements,
         parts,
     };
-    check_elements(&mesh)?;
+    let min_jacobian_ratio = check_elements(&mesh)?;
     let side_pairs = if sectors == 1 {
         Vec::new()
     } else {
@@ -512,6 +498,7 @@ pub fn sector_mesh(
         rim_rings,
         ring_angles,
         holes,
+        min_jacobian_ratio,
     })
 }
 
@@ -524,7 +511,9 @@ fn clamped_nodes(mesh: &SolidMesh, bore: f64) -> Vec<usize> {
         .collect()
 }
 
-fn check_elements(mesh: &SolidMesh) -> Result<(), SolidMeshError> {
+/// The smallest Jacobian ratio of the elements, or the first bad element.
+fn check_elements(mesh: &SolidMesh) -> Result<f64, SolidMeshError> {
+    let mut smallest = f64::INFINITY;
     for e in 0..mesh.elements.len() {
         let ratio = wedge_jacobian_ratio(&mesh.element_coordinates(e));
         if ratio.is_nan() || ratio <= 0.05 {
@@ -534,8 +523,9 @@ fn check_elements(mesh: &SolidMesh) -> Result<(), SolidMeshError> {
                 ratio,
             });
         }
+        smallest = smallest.min(ratio);
     }
-    Ok(())
+    Ok(smallest)
 }
 
 impl SectorMesh {
@@ -602,6 +592,7 @@ impl SectorMesh {
             rim_rings,
             ring_angles,
             holes,
+            min_jacobian_ratio: self.min_jacobian_ratio,
         };
         (full, copies)
     }

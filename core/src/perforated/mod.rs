@@ -10,6 +10,7 @@ pub mod modal;
 pub mod scheme;
 
 use crate::fe::material::Material;
+use crate::field::FieldError;
 use base::BaseWheel;
 use identify::{ModeClass, identify};
 use mesh::{SectorMesh, SolidMeshError, SolidMeshOptions, sector_mesh};
@@ -47,6 +48,30 @@ impl Default for PerforatedModalOptions {
     }
 }
 
+impl PerforatedModalOptions {
+    /// Checks every option; the error names the field (mesh options within `mesh`) and
+    /// the allowed range.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        self.mesh.validate().map_err(|e| e.within("mesh"))?;
+        if !(self.ligament.is_finite() && (0.0..=0.1).contains(&self.ligament)) {
+            return Err(FieldError::new(
+                "ligament",
+                format!("must lie between 0 and 0.1 m, got {}", self.ligament),
+            ));
+        }
+        if !(self.max_frequency.is_finite() && (1.0..=20_000.0).contains(&self.max_frequency)) {
+            return Err(FieldError::new(
+                "max_frequency",
+                format!(
+                    "must lie between 1 and 20000 Hz, got {}",
+                    self.max_frequency
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// One mode of the wheel (a degenerate pair counts once, with `pair` set).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PerforatedMode {
@@ -73,7 +98,7 @@ pub enum PerforatedError {
     #[error("{0}")]
     Solver(#[from] CyclicError),
     #[error("option {0}")]
-    Option(crate::field::FieldError),
+    Option(FieldError),
 }
 
 /// Smallest clearance of a sector's sides from the holes, in hole-edge pieces: below it the
@@ -99,22 +124,7 @@ impl PerforatedModes {
         material: &Material,
         options: &PerforatedModalOptions,
     ) -> Result<Self, PerforatedError> {
-        if !(options.ligament.is_finite() && (0.0..=0.1).contains(&options.ligament)) {
-            return Err(PerforatedError::Option(crate::field::FieldError::new(
-                "ligament",
-                format!("must lie between 0 and 0.1 m, got {}", options.ligament),
-            )));
-        }
-        if !(options.max_frequency.is_finite() && (1.0..=20_000.0).contains(&options.max_frequency))
-        {
-            return Err(PerforatedError::Option(crate::field::FieldError::new(
-                "max_frequency",
-                format!(
-                    "must lie between 1 and 20000 Hz, got {}",
-                    options.max_frequency
-                ),
-            )));
-        }
+        options.validate().map_err(PerforatedError::Option)?;
         scheme.check_fit(
             base.web_inner_radius,
             base.web_outer_radius,

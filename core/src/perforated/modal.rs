@@ -14,13 +14,15 @@
 //!
 //! Per harmonic: one sparse Cholesky factorization of `K - sigma M` and a shift-invert
 //! Lanczos run (`crate::numerics`), continued until the next eigenvalue estimate lies
-//! above the limit. The element matrices are computed once and shared by every k.
+//! above the limit. The element matrices are computed once and shared by every k, and so
+//! are the sparsity pattern and its symbolic analysis (one for the real harmonics, one for
+//! the complex ones).
 
 use super::mesh::SectorMesh;
 use crate::fe::material::Material;
 use crate::fe::solid::{WEDGE_DOFS, WEDGE_NODES, wedge_matrices};
 use crate::numerics::lanczos::{Lanczos, LanczosError, LanczosOptions, SparsePencil};
-use crate::numerics::sparse::{SparseError, SymmetricPattern};
+use crate::numerics::sparse::{CholeskyAnalysis, SparseError, SymmetricPattern};
 use std::f64::consts::{PI, TAU};
 use std::time::{Duration, Instant};
 
@@ -143,15 +145,15 @@ impl Reduction {
                     // u_second = e^(i k alpha) R u_first: real copy cr R a - ci R b,
                     // imaginary copy ci R a + cr R b.
                     let (on_real, on_imaginary) = if copy == 0 { (cr, -ci) } else { (ci, cr) };
+                    // Every entry the rotation can have (not only the non-zero ones): the
+                    // pattern then depends only on whether the harmonic is complex.
                     for (b, &rab) in rotation_row.iter().enumerate() {
-                        if rab == 0.0 {
+                        if (a == 2) != (b == 2) {
                             continue;
                         }
                         let dof = self.first_dof[first] + b;
-                        if on_real != 0.0 {
-                            entries.push((dof, on_real * rab));
-                        }
-                        if self.complex && on_imaginary != 0.0 {
+                        entries.push((dof, on_real * rab));
+                        if self.complex {
                             entries.push((self.free_dofs + dof, on_imaginary * rab));
                         }
                     }
@@ -237,6 +239,7 @@ pub fn cyclic_modes(
     let limit = (TAU * max_frequency).powi(2);
     let mut harmonics = Vec::new();
     let mut largest_problem = 0;
+    let mut patterns: [Option<(SymmetricPattern, CholeskyAnalysis)>; 2] = [None, None];
     for k in 0..=sector.sectors / 2 {
         let assembly = Instant::now();
         let reduction = Reduction::new(sector, k);
@@ -259,8 +262,16 @@ pub fn cyclic_modes(
         }
         let unknowns = reduction.unknowns();
         largest_problem = largest_problem.max(unknowns);
-        let identity: Vec<Option<usize>> = (0..unknowns).map(Some).collect();
-        let pattern = SymmetricPattern::new(reduced.len(), |v| reduced[v].dofs.clone(), &identity)?;
+        // One pattern and symbolic analysis for the real harmonics, one for the complex.
+        let slot = &mut patterns[usize::from(reduction.complex)];
+        if slot.is_none() {
+            let identity: Vec<Option<usize>> = (0..unknowns).map(Some).collect();
+            let pattern =
+                SymmetricPattern::new(reduced.len(), |v| reduced[v].dofs.clone(), &identity)?;
+            let analysis = pattern.analyse()?;
+            *slot = Some((pattern, analysis));
+        }
+        let (pattern, analysis) = slot.as_ref().expect("the pattern was just made");
         let mut stiffness = pattern.zeros();
         let mut mass = pattern.zeros();
         for (v, element) in reduced.iter().enumerate() {
@@ -278,15 +289,14 @@ pub fn cyclic_modes(
             .zip(&mass)
             .map(|(k, m)| k - shift * m)
             .collect();
-        let analysis = pattern.analyse()?;
         timings.assembly += assembly.elapsed();
         let factorization = Instant::now();
-        let factor = pattern.factorize(&analysis, &shifted)?;
+        let factor = pattern.factorize(analysis, &shifted)?;
         timings.factorization += factorization.elapsed();
         let solve = Instant::now();
         let pencil = SparsePencil {
             factor: &factor,
-            pattern: &pattern,
+            pattern,
             mass: &mass,
         };
         let mut lanczos = Lanczos::new(shift, LanczosOptions::default());
@@ -307,7 +317,7 @@ pub fn cyclic_modes(
             let mut kept: Vec<Vec<f64>> = Vec::new();
             for (value, vector) in pairs.values.into_iter().zip(pairs.vectors) {
                 if reduction.complex
-                    && is_partner_of_kept(&pattern, &mass, &kept, &vector, &reduction)
+                    && is_partner_of_kept(pattern, &mass, &kept, &vector, &reduction)
                 {
                     continue;
                 }

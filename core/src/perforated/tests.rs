@@ -166,7 +166,7 @@ fn volume_is_the_sections_minus_the_holes() {
             (meshed / exact - 1.0).abs() < 1e-3,
             "{web:?}: {meshed} vs {exact}"
         );
-        assert!(sector.mesh.min_jacobian_ratio() > 0.2);
+        assert!(sector.min_jacobian_ratio > 0.2);
     }
 }
 

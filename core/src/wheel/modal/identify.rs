@@ -58,13 +58,7 @@ impl WheelModel {
                 *e += shape[3 * node + d].powi(2);
             }
         }
-        let class = if energy[1] >= energy[0] && energy[1] >= energy[2] {
-            ModeClass::Circumferential
-        } else if energy[2] >= energy[0] {
-            ModeClass::Axial
-        } else {
-            ModeClass::Radial
-        };
+        let class = ModeClass::dominant(energy);
         Mode {
             number,
             nodal_diameters: harmonic,

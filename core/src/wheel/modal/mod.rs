@@ -188,6 +188,18 @@ pub enum ModeClass {
 }
 
 impl ModeClass {
+    /// The class of the largest of the tyre's motion energies in (radial,
+    /// circumferential, axial) order; ties go to circumferential, then axial.
+    pub fn dominant(energy: [f64; 3]) -> Self {
+        if energy[1] >= energy[0] && energy[1] >= energy[2] {
+            Self::Circumferential
+        } else if energy[2] >= energy[0] {
+            Self::Axial
+        } else {
+            Self::Radial
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Self::Axial => "axial",
