@@ -520,12 +520,67 @@ fn perforated_modal_command_writes_modes_mesh_and_drawings() {
     let csv = std::fs::read_to_string(out.join("modes.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().skip(1).collect();
     assert!(rows.len() >= 8, "{csv}");
-    assert!(rows.iter().all(|r| r.split(',').count() == 6));
+    assert!(rows.iter().all(|r| r.split(',').count() == 7));
     let vtk = std::fs::read_to_string(out.join("wheel.vtk")).unwrap();
     assert_eq!(vtk.matches("VECTORS mode_").count(), 3);
     for file in ["modes.json", "planform.svg", "section.svg"] {
         assert!(out.join(file).is_file(), "{file} missing");
     }
+    // The base written beside the report, given back as a user outline with its web band:
+    // the same wheel, the same modes.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("modes.json")).unwrap()).unwrap();
+    let band = &json["web_band_m"];
+    let band = format!(
+        "{}:{}",
+        band[0].as_f64().unwrap(),
+        band[1].as_f64().unwrap()
+    );
+    let again = dir.join("again");
+    let run = master(&[
+        "perforated-modal",
+        "--scheme",
+        "6:0.26:0.03",
+        "--outline",
+        out.join("section.outline").to_str().unwrap(),
+        "--landmarks",
+        out.join("landmarks.toml").to_str().unwrap(),
+        "--web-band",
+        &band,
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert_success(&run);
+    let frequencies = |csv: &str| -> Vec<f64> {
+        csv.lines()
+            .skip(1)
+            .map(|r| r.split(',').next().unwrap().parse().unwrap())
+            .collect()
+    };
+    let (template, outline) = (
+        frequencies(&csv),
+        frequencies(&std::fs::read_to_string(again.join("modes.csv")).unwrap()),
+    );
+    assert_eq!(template.len(), outline.len());
+    for (a, b) in template.iter().zip(&outline) {
+        assert!((a - b).abs() <= 1e-6 * a, "{a} vs {b}");
+    }
+    assert_refused(
+        &[
+            "perforated-modal",
+            "--outline",
+            out.join("section.outline").to_str().unwrap(),
+            "--landmarks",
+            out.join("landmarks.toml").to_str().unwrap(),
+            "--web-band",
+            "0.1:0.3:0.5",
+            "--out",
+            again.to_str().unwrap(),
+        ],
+        "--web-band",
+    );
     // Holes that overlap the hub fillet: infeasible (status 3) with the reason.
     let run = master(&[
         "perforated-modal",

@@ -359,13 +359,21 @@ fn triangulate(
     )
 }
 
+/// A boundary division to keep: which point pairs are its pieces, and the longest piece at
+/// a point (0 off the boundary).
+struct KeptBoundary<'a> {
+    is_piece: &'a dyn Fn([f64; 2], [f64; 2]) -> bool,
+    longest_piece_at: &'a dyn Fn([f64; 2]) -> f64,
+}
+
 /// As [`triangulate`] for a region bounded by several loops (even-odd: holes excluded).
-/// With `kept_piece`, the boundary pieces it names (from one loop point to the next) are
-/// kept whole: the refinement splits none of them and no midpoint is put on one.
+/// With `kept`, the boundary's pieces are kept whole: the refinement splits none of them,
+/// no midpoint is put on one, and an edge from a boundary point may be as long as the
+/// longest piece there (the mesh grades from a coarser division to `max_edge` inside).
 fn triangulate_loops(
     loops: &[&[(f64, f64)]],
     seeds: &[(f64, f64)],
-    kept_piece: Option<&dyn Fn([f64; 2], [f64; 2]) -> bool>,
+    kept: Option<&KeptBoundary>,
     area_limit: f64,
     max_edge: f64,
     min_angle_deg: f64,
@@ -387,7 +395,7 @@ fn triangulate_loops(
                 .with_angle_limit(AngleLimit::from_deg(min_angle_deg))
                 .exclude_outer_faces(true)
                 .with_max_additional_vertices(budget);
-            if kept_piece.is_some() {
+            if kept.is_some() {
                 parameters = parameters.keep_constraint_edges();
             }
             let result = cdt.refine(parameters);
@@ -410,8 +418,13 @@ fn triangulate_loops(
                 .iter()
                 .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
                 .filter(|(a, b)| {
-                    (a[0] - b[0]).hypot(a[1] - b[1]) > 1.0001 * max_edge
-                        && !kept_piece.is_some_and(|kept| kept(*a, *b))
+                    let limit = kept.map_or(max_edge, |k| {
+                        max_edge
+                            .max((k.longest_piece_at)(*a))
+                            .max((k.longest_piece_at)(*b))
+                    });
+                    (a[0] - b[0]).hypot(a[1] - b[1]) > 1.0001 * limit
+                        && !kept.is_some_and(|k| (k.is_piece)(*a, *b))
                 })
                 .map(|(a, b)| {
                     (

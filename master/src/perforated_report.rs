@@ -36,8 +36,19 @@ pub struct PerforatedModalArgs {
     #[arg(long, default_value = "none")]
     scheme: String,
     /// The base section: `straight` or `curved` web (Fig. 3.10, docs/perforated-wheel.md).
-    #[arg(long, default_value = "straight", value_parser = ["straight", "curved"])]
+    #[arg(long, default_value = "straight", value_parser = ["straight", "curved"], conflicts_with = "outline")]
     web: String,
+    /// A user section outline file as the base (format: docs/wheel-geometry.md); needs
+    /// --landmarks and --web-band.
+    #[arg(long, requires_all = ["landmarks", "web_band"])]
+    outline: Option<PathBuf>,
+    /// Landmarks of the outline (bore, radii, rings, contact point; TOML).
+    #[arg(long, requires = "outline")]
+    landmarks: Option<PathBuf>,
+    /// The web band of the outline, `INNER:OUTER` [m]: the radii where the hub fillet ends
+    /// and the rim fillet starts (holes keep the ligament from both).
+    #[arg(long, requires = "outline", value_name = "INNER:OUTER")]
+    web_band: Option<String>,
     /// Options file: `[modal]` (mesh sizes, ligament, max_frequency, cyclic_symmetry)
     /// and `[material]`.
     #[arg(long)]
@@ -92,12 +103,7 @@ impl PerforatedModalArgs {
         material
             .validate()
             .map_err(|e| ConfigError::Field(e.within("material")))?;
-        let web = if self.web == "curved" {
-            BaseWeb::Curved
-        } else {
-            BaseWeb::Straight
-        };
-        let base = BaseWheel::template(web)?;
+        let base = self.base()?;
         let modes = match PerforatedModes::compute(&base, &scheme, &material, &config.modal) {
             Ok(modes) => modes,
             Err(quietwheel_core::perforated::PerforatedError::Scheme(reason)) => {
@@ -123,6 +129,37 @@ impl PerforatedModalArgs {
             modes.solve_time.as_secs_f64() * 1e3,
         );
         Ok(ExitCode::SUCCESS)
+    }
+}
+
+impl PerforatedModalArgs {
+    /// The base wheel: a user outline with its web band, or one of the two templates.
+    fn base(&self) -> Result<BaseWheel, ConfigError> {
+        let (Some(outline), Some(landmarks), Some(band)) =
+            (&self.outline, &self.landmarks, &self.web_band)
+        else {
+            let web = if self.web == "curved" {
+                BaseWeb::Curved
+            } else {
+                BaseWeb::Straight
+            };
+            return BaseWheel::template(web)
+                .map_err(|e| ConfigError::Field(FieldError::new("--web", e.to_string())));
+        };
+        let section = crate::wheel_report::load_section(outline, landmarks)?;
+        let band_error =
+            |message: String| ConfigError::Field(FieldError::new("--web-band", message));
+        let radii: Vec<f64> = band
+            .split(':')
+            .map(|r| r.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| band_error(format!("expected INNER:OUTER in m, got {band:?} ({e})")))?;
+        let [inner, outer] = radii[..] else {
+            return Err(band_error(format!(
+                "expected two radii INNER:OUTER in m, got {band:?}"
+            )));
+        };
+        BaseWheel::new(section, inner, outer).map_err(|e| band_error(e.to_string()))
     }
 }
 
@@ -173,7 +210,8 @@ fn compare_axisymmetric(
     Ok(())
 }
 
-/// Writes modes.csv, modes.json, wheel.vtk, planform.svg and section.svg into `dir`.
+/// Writes modes.csv, modes.json, wheel.vtk, planform.svg, section.svg and the base's
+/// section.outline and landmarks.toml (to re-run on it with `--outline`) into `dir`.
 pub fn write_report(
     base: &BaseWheel,
     scheme: &PerforationScheme,
@@ -182,16 +220,20 @@ pub fn write_report(
     vtk_modes: usize,
     dir: &Path,
 ) -> Result<()> {
-    let mut csv = String::from("frequency_hz,sector_harmonic,harmonic,purity,class,multiplicity\n");
+    crate::wheel_report::write_section_files(&base.section, dir)?;
+    let mut csv = String::from(
+        "frequency_hz,sector_harmonic,harmonic,purity,class,nodal_circles,multiplicity\n",
+    );
     for m in &modes.modes {
         writeln!(
             csv,
-            "{:.4},{},{},{:.4},{},{}",
+            "{:.4},{},{},{:.4},{},{},{}",
             m.frequency_hz,
             m.sector_harmonic,
             m.harmonic,
             m.purity,
             m.class.name(),
+            m.nodal_circles.map_or(String::new(), |c| c.to_string()),
             if m.pair { 2 } else { 1 }
         )?;
     }
@@ -199,6 +241,7 @@ pub fn write_report(
     let mesh = &modes.sector.mesh;
     let summary = serde_json::json!({
         "scheme": scheme,
+        "web_band_m": [base.web_inner_radius, base.web_outer_radius],
         "options": config.modal,
         "mesh": {
             "sectors": modes.sector.sectors,
@@ -215,6 +258,12 @@ pub fn write_report(
             "factorization": modes.solution.timings.factorization.as_secs_f64() * 1e3,
             "lanczos": modes.solution.timings.lanczos.as_secs_f64() * 1e3,
         },
+        "harmonics": modes.solution.harmonics.iter().map(|h| serde_json::json!({
+            "sector_harmonic": h.harmonic,
+            "complex": h.complex,
+            "modes": h.eigenvalues.len(),
+            "solves": h.solves,
+        })).collect::<Vec<_>>(),
         "modes": modes.modes,
     });
     write_atomic(

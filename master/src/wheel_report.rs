@@ -244,7 +244,7 @@ fn rings_csv(h: &WheelReceptance) -> String {
 
 /// Creates `dir` and writes the section's outline and landmarks into it, so every report
 /// can be re-run on exactly its wheel (`--outline` / `--landmarks`).
-fn write_section_files(section: &WheelSection, dir: &Path) -> Result<()> {
+pub fn write_section_files(section: &WheelSection, dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     write_atomic(dir, "section.outline", section.outline.to_text().as_bytes())?;
     write_atomic(

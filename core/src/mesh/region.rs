@@ -9,7 +9,7 @@
 //! refined for the angle and area limits with the constraint edges kept (the `spade`
 //! crate), then mid-side nodes, those of pieces on a circle moved onto it.
 
-use super::{MeshError, inside_polygon, offset_from_piece, triangulate_loops};
+use super::{KeptBoundary, MeshError, inside_polygon, offset_from_piece, triangulate_loops};
 use crate::fe::element::Element;
 use crate::fe::mesh::Mesh;
 use crate::geometry::Circle;
@@ -60,7 +60,8 @@ fn inside_region(p: (f64, f64), loops: &[Vec<(f64, f64)>]) -> bool {
 
 /// Meshes the region bounded by `loops` in 6-node triangles no larger than an
 /// equilateral one of side `h` and with angles of at least `min_angle_deg` where the
-/// boundary's division allows.
+/// boundary's division allows; next to boundary pieces longer than `h` the triangles grade
+/// from the piece's length to `h`.
 pub fn mesh_region(loops: &[BoundaryLoop], h: f64, min_angle_deg: f64) -> Result<Mesh, MeshError> {
     let polygons: Vec<Vec<(f64, f64)>> = loops
         .iter()
@@ -78,11 +79,27 @@ pub fn mesh_region(loops: &[BoundaryLoop], h: f64, min_angle_deg: f64) -> Result
     let boundary_points: usize = polygons.iter().map(Vec::len).sum();
     let budget = 8 * seeds.len() + 10 * boundary_points + 1000;
     let outlines: Vec<&[(f64, f64)]> = polygons.iter().map(Vec::as_slice).collect();
+    let mut longest: HashMap<(u64, u64), f64> = HashMap::new();
+    for l in loops {
+        let n = l.points.len();
+        for i in 0..n {
+            let (a, b) = (l.points[i], l.points[(i + 1) % n]);
+            let length = (a[0] - b[0]).hypot(a[1] - b[1]);
+            for p in [a, b] {
+                let entry = longest.entry(key(p)).or_insert(0.0);
+                *entry = entry.max(length);
+            }
+        }
+    }
     let is_piece = |a: [f64; 2], b: [f64; 2]| pieces.contains_key(&edge_key(a, b));
+    let longest_piece_at = |p: [f64; 2]| longest.get(&key(p)).copied().unwrap_or(0.0);
     let triangles = triangulate_loops(
         &outlines,
         &seeds,
-        Some(&is_piece),
+        Some(&KeptBoundary {
+            is_piece: &is_piece,
+            longest_piece_at: &longest_piece_at,
+        }),
         area_limit,
         h,
         min_angle_deg,

@@ -1,5 +1,6 @@
 //! Numerical building blocks shared by the physics stages.
 
+pub mod block_lanczos;
 pub mod lanczos;
 pub mod quadrature;
 pub mod sparse;

@@ -515,6 +515,14 @@ impl NodalMatrix {
 
 /// Right-hand sides solved together at most (the workspace grows with them).
 const SOLVE_COLUMNS: usize = 8;
+/// A solve of at least this many columns with a factor of at least `BLOCK_SOLVE_ENTRIES`
+/// uses the dense block kernels: such a factor streams from memory (32 MiB and more, past
+/// the caches), and the kernels read it once for all columns (8 columns of the perforated
+/// wheel's 13-41 M-entry factors: 4.3 times less per column than one at a time). The
+/// smaller factors of the cross-section models stay cache-resident, where the
+/// column-by-column substitution is as fast.
+const BLOCK_SOLVE_COLUMNS: usize = 2;
+const BLOCK_SOLVE_ENTRIES: usize = 4 << 20;
 
 /// The symbolic part of a sparse Cholesky factorization, shared by every matrix with the
 /// same pattern.
@@ -622,7 +630,14 @@ impl SupernodalLayout {
 
     /// Solves `L L^T X = B` in place for the columns of `x` (column-major, `n` rows each);
     /// `work` holds at least `n` values per column plus `widest`.
-    fn solve(&self, factor: &[f64], inverse_diagonal: &[f64], x: &mut [f64], work: &mut [f64]) {
+    fn solve(
+        &self,
+        factor: &[f64],
+        inverse_diagonal: &[f64],
+        x: &mut [f64],
+        work: &mut [f64],
+        blocked: bool,
+    ) {
         let n = self.dim();
         let columns = x.len() / n;
         let (permuted, below) = work.split_at_mut(n * columns);
@@ -633,14 +648,87 @@ impl SupernodalLayout {
                         *yi = b[from];
                     }
                 }
-                self.substitute(factor, inverse_diagonal, permuted, n, below);
+                if blocked {
+                    self.substitute_block(factor, permuted, n, below);
+                } else {
+                    self.substitute(factor, inverse_diagonal, permuted, n, below);
+                }
                 for (b, y) in x.chunks_exact_mut(n).zip(permuted.chunks_exact(n)) {
                     for (bi, &at) in b.iter_mut().zip(inverse) {
                         *bi = y[at];
                     }
                 }
             }
+            None if blocked => self.substitute_block(factor, x, n, below),
             None => self.substitute(factor, inverse_diagonal, x, n, below),
+        }
+    }
+
+    /// As [`Self::substitute`] for several columns at once with dense block kernels: per
+    /// supernode one triangular solve with its diagonal block and one matrix product with
+    /// the block below it, so the factor is read once and the work runs at matrix-product
+    /// speed; `below` is workspace of at least `widest` values per column.
+    fn substitute_block(&self, factor: &[f64], y: &mut [f64], n: usize, below: &mut [f64]) {
+        use faer::linalg::matmul::matmul;
+        use faer::linalg::triangular_solve::{
+            solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+        };
+        use faer::reborrow::{Reborrow, ReborrowMut};
+        use faer::{Accum, MatMut, MatRef};
+        let m = y.len() / n;
+        // Forward: L Z = Y.
+        for node in &self.supernodes {
+            let (rows, height, block) = self.block(node, factor);
+            let c = node.columns;
+            let diagonal = MatRef::from_column_major_slice_with_stride(block, c, c, height);
+            let under =
+                MatRef::from_column_major_slice_with_stride(&block[c..], rows.len(), c, height);
+            let mut top =
+                MatMut::from_column_major_slice_with_stride_mut(&mut y[node.start..], c, m, n);
+            solve_lower_triangular_in_place(diagonal, top.rb_mut(), Par::Seq);
+            let mut sums =
+                MatMut::from_column_major_slice_mut(&mut below[..rows.len() * m], rows.len(), m);
+            matmul(
+                sums.rb_mut(),
+                Accum::Replace,
+                under,
+                top.rb(),
+                1.0,
+                Par::Seq,
+            );
+            for j in 0..m {
+                let column = &mut y[j * n..(j + 1) * n];
+                for (i, &row) in rows.iter().enumerate() {
+                    column[row] -= sums[(i, j)];
+                }
+            }
+        }
+        // Backward: L^T X = Z.
+        for node in self.supernodes.iter().rev() {
+            let (rows, height, block) = self.block(node, factor);
+            let c = node.columns;
+            let diagonal = MatRef::from_column_major_slice_with_stride(block, c, c, height);
+            let under =
+                MatRef::from_column_major_slice_with_stride(&block[c..], rows.len(), c, height);
+            let gathered = &mut below[..rows.len() * m];
+            for j in 0..m {
+                let column = &y[j * n..(j + 1) * n];
+                for (i, &row) in rows.iter().enumerate() {
+                    gathered[j * rows.len() + i] = column[row];
+                }
+            }
+            let gathered = MatRef::from_column_major_slice(gathered, rows.len(), m);
+            let mut top =
+                MatMut::from_column_major_slice_with_stride_mut(&mut y[node.start..], c, m, n);
+            matmul(
+                top.rb_mut(),
+                Accum::Add,
+                under.transpose(),
+                gathered,
+                -1.0,
+                Par::Seq,
+            );
+            solve_upper_triangular_in_place(diagonal.transpose(), top, Par::Seq);
         }
     }
 
@@ -803,18 +891,31 @@ impl Cholesky {
 
     /// Solves `A X = B` in place for the columns of `rhs` (column-major, `dim` rows).
     pub fn solve_in_place(&self, rhs: &mut [f64]) {
+        let columns = rhs.len() / self.dim.max(1);
+        let blocked = columns >= BLOCK_SOLVE_COLUMNS && self.factor.len() >= BLOCK_SOLVE_ENTRIES;
+        self.solve_columns(rhs, blocked);
+    }
+
+    /// [`Self::solve_in_place`] with the substitution chosen: the dense block kernels or
+    /// column by column.
+    fn solve_columns(&self, rhs: &mut [f64], blocked: bool) {
         if self.dim == 0 {
             return;
         }
         debug_assert_eq!(rhs.len() % self.dim, 0);
         let mut work = self.work.borrow_mut();
         for chunk in rhs.chunks_mut(SOLVE_COLUMNS * self.dim) {
-            let needed = chunk.len() + self.layout.widest;
+            let needed = chunk.len() + self.layout.widest * (chunk.len() / self.dim);
             if work.len() < needed {
                 work.resize(needed, 0.0);
             }
-            self.layout
-                .solve(&self.factor, &self.inverse_diagonal, chunk, &mut work);
+            self.layout.solve(
+                &self.factor,
+                &self.inverse_diagonal,
+                chunk,
+                &mut work,
+                blocked,
+            );
         }
     }
 }
@@ -1036,6 +1137,16 @@ mod tests {
         given.solve_in_place(&mut single);
         for (a, b) in single.iter().zip(&y[..n]) {
             assert!((a - b).abs() < 1e-12 * (1.0 + a.abs()));
+        }
+        // The dense block kernels (used for large factors) give the same as the
+        // column-by-column substitution, in both numberings.
+        for (factor, rhs) in [(&amd, &rhs), (&given, &ordered_rhs)] {
+            let (mut blocked, mut plain) = (rhs.clone(), rhs.clone());
+            factor.solve_columns(&mut blocked, true);
+            factor.solve_columns(&mut plain, false);
+            for (a, b) in blocked.iter().zip(&plain) {
+                assert!((a - b).abs() < 1e-12 * (1.0 + a.abs()), "{a} vs {b}");
+            }
         }
     }
 

@@ -48,10 +48,10 @@ impl Default for SolidMeshOptions {
     fn default() -> Self {
         Self {
             section_element_size: 0.02,
-            web_element_size: 0.04,
+            web_element_size: 0.02,
             hole_element_size: 0.012,
-            circumferential_element_size: 0.04,
-            web_layers: 2,
+            circumferential_element_size: 0.05,
+            web_layers: 3,
             min_angle_deg: 25.0,
         }
     }
@@ -305,10 +305,9 @@ pub fn sector_mesh(
     };
     let (r_a, r_b) = (base.web_inner_radius, base.web_outer_radius);
     let layers = options.web_layers;
-    // The arcs are boundary pieces of the planform too: no longer than its elements.
-    let h_theta = options
-        .circumferential_element_size
-        .min(options.web_element_size);
+    // The arcs are boundary pieces of the planform too; its triangles grade from them to
+    // the web's own size.
+    let h_theta = options.circumferential_element_size;
     // Angular steps at the web's inner and outer edges.
     let m_a = steps(r_a * alpha, h_theta);
     let m_b = steps(r_b * alpha, h_theta);

@@ -12,7 +12,7 @@ pub mod scheme;
 use crate::fe::material::Material;
 use crate::field::FieldError;
 use base::BaseWheel;
-use identify::{ModeClass, identify};
+use identify::{ModeClass, flange_face_line, identify};
 use mesh::{SectorMesh, SolidMeshError, SolidMeshOptions, sector_mesh};
 use modal::{CyclicError, CyclicSolution, cyclic_modes};
 use scheme::{PerforationScheme, SchemeError};
@@ -83,6 +83,9 @@ pub struct PerforatedMode {
     /// Share of the tyre's motion in harmonic n.
     pub purity: f64,
     pub class: ModeClass,
+    /// Nodal circles (sign changes of the axial amplitude up the flange-side face),
+    /// where measurable (see [`identify::ModeIdentity::nodal_circles`]).
+    pub nodal_circles: Option<u32>,
     /// Whether the mode is one of a degenerate pair (two modes of the wheel).
     pub pair: bool,
 }
@@ -141,16 +144,18 @@ impl PerforatedModes {
         let solved = Instant::now();
         let solution = cyclic_modes(&sector, material, options.max_frequency)?;
         let solve_time = solved.elapsed();
+        let face = flange_face_line(&sector, base);
         let mut modes = Vec::new();
         for h in &solution.harmonics {
             for (i, &value) in h.eigenvalues.iter().enumerate() {
-                let identity = identify(&sector, h, i);
+                let identity = identify(&sector, h, i, &face);
                 modes.push(PerforatedMode {
                     frequency_hz: value.max(0.0).sqrt() / TAU,
                     sector_harmonic: h.harmonic,
                     harmonic: identity.harmonic,
                     purity: identity.purity,
                     class: identity.class,
+                    nodal_circles: identity.nodal_circles,
                     pair: h.complex,
                 });
             }

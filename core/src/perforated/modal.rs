@@ -9,8 +9,9 @@
 //! displacement is complex, `a + i b`; the problem is solved in the real form of twice
 //! the size (the sector's real and imaginary parts as two copies of the sector coupled
 //! only through the side constraint), whose eigenvalues come in equal pairs `(a, b)`,
-//! `(-b, a)`: one of each pair is kept, and it stands for two modes of the wheel (a
-//! degenerate pair). A scheme without common factor (g = 1) is the whole wheel, k = 0.
+//! `(-b, a)`: the Lanczos run keeps its basis orthogonal to the partners (a complex run in
+//! real arithmetic), so each pair is found once, and it stands for two modes of the wheel
+//! (a degenerate pair). A scheme without common factor (g = 1) is the whole wheel, k = 0.
 //!
 //! Per harmonic: one sparse Cholesky factorization of `K - sigma M` and a shift-invert
 //! Lanczos run (`crate::numerics`), continued until the next eigenvalue estimate lies
@@ -21,7 +22,8 @@
 use super::mesh::SectorMesh;
 use crate::fe::material::Material;
 use crate::fe::solid::{WEDGE_DOFS, WEDGE_NODES, wedge_matrices};
-use crate::numerics::lanczos::{Lanczos, LanczosError, LanczosOptions, SparsePencil};
+use crate::numerics::block_lanczos::BlockLanczos;
+use crate::numerics::lanczos::{LanczosError, LanczosOptions, SparsePencil};
 use crate::numerics::sparse::{CholeskyAnalysis, SparseError, SymmetricPattern};
 use std::f64::consts::{PI, TAU};
 use std::time::{Duration, Instant};
@@ -35,6 +37,8 @@ pub struct HarmonicSolution {
     pub complex: bool,
     /// Eigenvalues omega^2 [rad^2/s^2], ascending.
     pub eigenvalues: Vec<f64>,
+    /// Solves with the factor the Lanczos run took (its basis vectors).
+    pub solves: usize,
     /// Mass-normalised sector shapes: node `n`, component `d` (x, y, z) at
     /// `3 n + d`, real parts, then (complex harmonics) imaginary parts at
     /// `3 nodes + 3 n + d`. Clamped nodes zero; second-side nodes filled in.
@@ -219,6 +223,14 @@ fn reduce(maps: &[DofMap], stiffness: &[f64], nodal_mass: &[f64]) -> ReducedElem
     }
 }
 
+/// Vectors per Lanczos block: a solve with 8 right-hand sides costs about twice one with a
+/// single one at these sizes (the factor is read once).
+const LANCZOS_BLOCK: usize = 8;
+
+/// Relative Ritz residual of the modes kept: their eigenvalues are then exact to about its
+/// square (1e-12), the shapes to about it.
+const RESIDUAL_TOLERANCE: f64 = 1e-6;
+
 /// Relative Ritz residual of the estimates that decide which modes lie below the limit.
 const ESTIMATE_TOLERANCE: f64 = 1e-3;
 
@@ -299,45 +311,28 @@ pub fn cyclic_modes(
             pattern,
             mass: &mass,
         };
-        let mut lanczos = Lanczos::new(shift, LanczosOptions::default());
-        let mut count = 8.min(unknowns);
-        loop {
-            let estimates = lanczos.estimates(&pencil, count, ESTIMATE_TOLERANCE)?;
-            let above = estimates.lower.last().is_some_and(|&l| l > limit);
-            if above || count == unknowns {
-                break;
-            }
-            count = (count + count / 2 + 4).min(unknowns);
+        let mut lanczos = BlockLanczos::new(
+            shift,
+            LANCZOS_BLOCK,
+            LanczosOptions {
+                tolerance: RESIDUAL_TOLERANCE,
+                ..LanczosOptions::default()
+            },
+        );
+        if reduction.complex {
+            // One member of each degenerate pair (a, b), (-b, a): the complex run.
+            lanczos = lanczos.for_real_form(reduction.free_dofs);
         }
-        // In the real form of a complex harmonic both members of a pair can converge:
-        // one is kept, and the run goes on until a kept eigenvalue lies above the limit.
-        let (eigenvalues, kept) = loop {
-            let pairs = lanczos.smallest(&pencil, count)?;
-            let mut eigenvalues = Vec::new();
-            let mut kept: Vec<Vec<f64>> = Vec::new();
-            for (value, vector) in pairs.values.into_iter().zip(pairs.vectors) {
-                if reduction.complex
-                    && is_partner_of_kept(pattern, &mass, &kept, &vector, &reduction)
-                {
-                    continue;
-                }
-                eigenvalues.push(value);
-                kept.push(vector);
-            }
-            if eigenvalues.last().is_some_and(|&l| l > limit) || count == unknowns {
-                let below = eigenvalues.iter().take_while(|&&l| l <= limit).count();
-                eigenvalues.truncate(below);
-                kept.truncate(below);
-                break (eigenvalues, kept);
-            }
-            count = (count + count / 2 + 4).min(unknowns);
-        };
+        // Every mode up to the limit, and one known to lie above it.
+        let pairs = lanczos.up_to(&pencil, limit, ESTIMATE_TOLERANCE, LANCZOS_BLOCK)?;
+        let (eigenvalues, kept, solves) = (pairs.values, &pairs.vectors, pairs.steps);
         timings.lanczos += solve.elapsed();
         let shapes = kept.iter().map(|v| expand(sector, &reduction, v)).collect();
         harmonics.push(HarmonicSolution {
             harmonic: k,
             complex: reduction.complex,
             eigenvalues,
+            solves,
             shapes,
         });
     }
@@ -345,30 +340,6 @@ pub fn cyclic_modes(
         harmonics,
         largest_problem,
         timings,
-    })
-}
-
-/// Whether `x` is (within rounding) the partner `(-b, a)` of a kept eigenvector: the
-/// M-inner product of `x` with the partner of a kept one is near 1 in size.
-fn is_partner_of_kept(
-    pattern: &SymmetricPattern,
-    mass: &[f64],
-    kept: &[Vec<f64>],
-    x: &[f64],
-    reduction: &Reduction,
-) -> bool {
-    if kept.is_empty() {
-        return false;
-    }
-    let half = reduction.free_dofs;
-    let mut mx = vec![0.0; x.len()];
-    pattern.multiply(mass, x, &mut mx);
-    kept.iter().any(|y| {
-        // (J y) = (-y_im, y_re).
-        let product: f64 = (0..half)
-            .map(|d| -y[half + d] * mx[d] + y[d] * mx[half + d])
-            .sum();
-        product.abs() > 0.5
     })
 }
 

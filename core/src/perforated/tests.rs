@@ -26,28 +26,26 @@ fn axisymmetric_frequencies(base: &BaseWheel, h: f64, max_frequency: f64) -> Vec
 
 #[test]
 fn the_unperforated_wheel_in_3d_matches_the_axisymmetric_model() {
-    // Every mode below 3.5 kHz of the straight-web base wheel, the 3D model at its default
-    // mesh against the axisymmetric model at h = 5 mm (converged to about 0.01 %).
+    // Every mode below 6 kHz of the straight-web base wheel, the 3D model at its default
+    // mesh against the axisymmetric model at h = 5 mm (converged to about 0.01 %): within
+    // 0.3 %, the 3D model the stiffer discretisation.
     let base = BaseWheel::template(BaseWeb::Straight).unwrap();
     let modes = PerforatedModes::compute(
         &base,
         &PerforationScheme::none(),
         &Material::steel(),
-        &PerforatedModalOptions {
-            max_frequency: 4000.0,
-            ..PerforatedModalOptions::default()
-        },
+        &PerforatedModalOptions::default(),
     )
     .unwrap();
     let solid = modes.solution.wheel_frequencies();
-    let axisymmetric = axisymmetric_frequencies(&base, 0.005, 3500.0);
-    assert!(axisymmetric.len() >= 50, "{}", axisymmetric.len());
+    let axisymmetric = axisymmetric_frequencies(&base, 0.005, 6000.0);
+    assert_eq!(solid.len(), axisymmetric.len());
+    assert!(solid.len() >= 100, "{}", solid.len());
     let mut worst: f64 = 0.0;
     for (a, b) in solid.iter().zip(&axisymmetric) {
         let error = a / b - 1.0;
-        // The 3D model is the stiffer discretisation.
         assert!(
-            error > -1e-4 && error < 5e-3,
+            error > -1e-4 && error < 3e-3,
             "3D {a} Hz, axisymmetric {b} Hz"
         );
         worst = worst.max(error);
@@ -56,6 +54,89 @@ fn the_unperforated_wheel_in_3d_matches_the_axisymmetric_model() {
         worst > 1e-4,
         "a 3D model at this mesh cannot agree better: {worst}"
     );
+}
+
+#[test]
+fn nodal_circles_and_classes_match_the_axisymmetric_identification() {
+    // The unperforated curved-web wheel (axial-radial coupling), 8 sectors: each harmonic's
+    // modes in frequency order against the axisymmetric model's of the same harmonic. The
+    // class agrees for every mode; the nodal circles for every axial mode the sector side
+    // measures (below 3 kHz: eight with none, two with one).
+    let base = BaseWheel::template(BaseWeb::Curved).unwrap();
+    let max_frequency = 3000.0;
+    let options = PerforatedModalOptions {
+        mesh: SolidMeshOptions {
+            section_element_size: 0.025,
+            web_element_size: 0.05,
+            circumferential_element_size: 0.05,
+            web_layers: 2,
+            ..SolidMeshOptions::default()
+        },
+        max_frequency,
+        ..PerforatedModalOptions::default()
+    };
+    let solid = PerforatedModes::compute(
+        &base,
+        &PerforationScheme::none(),
+        &Material::steel(),
+        &options,
+    )
+    .unwrap();
+    let axisymmetric = WheelModel::new(
+        &base.section,
+        &Material::steel(),
+        &ModalOptions {
+            max_element_size: 0.01,
+            max_harmonic: 20,
+            modes: ModeSelection::Below {
+                frequency_hz: max_frequency,
+            },
+            ..ModalOptions::default()
+        },
+    )
+    .unwrap()
+    .solve()
+    .unwrap();
+    let mut measured = [0usize; 2];
+    for n in 0..=20 {
+        // n = g / 2 (and n = g) come as two real modes, equal up to the mesh's asymmetry
+        // within the sector (about 2e-4): one is kept.
+        let mut ours: Vec<&PerforatedMode> = Vec::new();
+        for m in solid.modes.iter().filter(|m| m.harmonic == n) {
+            if ours
+                .last()
+                .is_none_or(|l| (m.frequency_hz / l.frequency_hz - 1.0).abs() > 1e-3)
+            {
+                ours.push(m);
+            }
+        }
+        let theirs: Vec<_> = axisymmetric
+            .modes
+            .iter()
+            .filter(|m| m.nodal_diameters == n)
+            .collect();
+        for (a, b) in ours.iter().zip(&theirs) {
+            // The coarse 3D mesh is within 1.5 % (it is the same mode).
+            assert!(
+                (a.frequency_hz / b.frequency_hz - 1.0).abs() < 0.015,
+                "n = {n}: {} vs {} Hz",
+                a.frequency_hz,
+                b.frequency_hz
+            );
+            assert_eq!(a.class, b.class, "n = {n}, {} Hz", a.frequency_hz);
+            if let (Some(circles), ModeClass::Axial) = (a.nodal_circles, b.class) {
+                assert_eq!(
+                    circles as usize, b.nodal_circles,
+                    "n = {n}, {} Hz",
+                    a.frequency_hz
+                );
+                if b.nodal_circles < 2 {
+                    measured[b.nodal_circles] += 1;
+                }
+            }
+        }
+    }
+    assert!(measured[0] >= 6 && measured[1] >= 2, "{measured:?}");
 }
 
 /// A coarse mesh and a low limit: the structural checks below need no converged modes.
@@ -119,7 +200,7 @@ fn holes_in_one_layer_split_only_the_harmonics_with_2n_a_multiple_of_n() {
         .collect();
     let mut checked = [0usize; 2];
     for i in 0..f.len() {
-        let n = identify::identify(&full, harmonic, i).harmonic;
+        let n = identify::identify(&full, harmonic, i, &[]).harmonic;
         let close = |j: usize| j < f.len() && (f[j] / f[i] - 1.0).abs() < 1e-6;
         let twin = (i > 0 && close(i - 1)) || close(i + 1);
         if n == 0 {

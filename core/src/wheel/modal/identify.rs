@@ -38,19 +38,7 @@ impl WheelModel {
             .sqrt();
             m.max(motion)
         });
-        let threshold = self.options.nodal_tolerance * largest;
-        let mut nodal_circles = 0;
-        let mut last_sign = 0.0;
-        for &v in &face {
-            if v.abs() <= threshold {
-                continue;
-            }
-            let sign = v.signum();
-            if last_sign != 0.0 && sign != last_sign {
-                nodal_circles += 1;
-            }
-            last_sign = sign;
-        }
+        let nodal_circles = sign_changes(face, self.options.nodal_tolerance * largest);
         // Class from the tyre's motion.
         let mut energy = [0.0; 3];
         for &node in &self.tyre_nodes {
@@ -71,4 +59,22 @@ impl WheelModel {
             rings,
         }
     }
+}
+
+/// Sign changes along `values` (nodal circles along a face), values within `threshold` of
+/// zero skipped.
+pub(crate) fn sign_changes(values: impl IntoIterator<Item = f64>, threshold: f64) -> usize {
+    let mut changes = 0;
+    let mut last_sign = 0.0;
+    for v in values {
+        if v.abs() <= threshold {
+            continue;
+        }
+        let sign = v.signum();
+        if last_sign != 0.0 && sign != last_sign {
+            changes += 1;
+        }
+        last_sign = sign;
+    }
+    changes
 }

@@ -18,8 +18,8 @@
 //! harmonic); `identify` names each mode; [`probes`] are the boundary points the
 //! identification and the fatigue check read.
 
-mod identify;
-mod model;
+pub(crate) mod identify;
+pub(crate) mod model;
 pub mod probes;
 mod sweep;
 #[cfg(test)]

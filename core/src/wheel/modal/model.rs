@@ -18,6 +18,10 @@ use crate::wheel::section::WheelSection;
 use std::f64::consts::PI;
 use std::time::Instant;
 
+/// The inner face is read at `FACE_SAMPLES - 1` radii evenly between the bore and the
+/// inner tyre radius (nodal circles, 3.6.3).
+pub(crate) const FACE_SAMPLES: u32 = 96;
+
 /// Everything about a section that does not depend on the harmonic: mesh, constraints,
 /// sparsity pattern and symbolic factorization, harmonic-independent global matrices,
 /// probe points.
@@ -168,10 +172,9 @@ impl WheelModel {
         let ring_probes: [BoundaryProbe; 6] = ring_probes.try_into().expect("six rings");
         let contact_probe = nearest_boundary_probe(&mesh, &edges, section.contact_point);
         let (r0, r1) = (section.bore_radius, section.inner_tyre_radius);
-        let samples = 96;
-        let face_probes = (1..samples)
+        let face_probes = (1..FACE_SAMPLES)
             .filter_map(|k| {
-                let radius = r0 + (r1 - r0) * f64::from(k) / f64::from(samples);
+                let radius = r0 + (r1 - r0) * f64::from(k) / f64::from(FACE_SAMPLES);
                 inner_face_probe(&mesh, &edges, radius)
             })
             .collect();
