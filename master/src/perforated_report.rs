@@ -454,14 +454,15 @@ fn planform_svg(base: &BaseWheel, full: &SectorMesh, modes: &PerforatedModes) ->
 
 /// The section (z right, r up) with the web band's radii.
 fn section_svg(base: &BaseWheel) -> String {
-    let polygon = base.section.outline.polygon(0.001);
+    let section = &base.section;
+    let polygon = section.outline.polygon(0.001);
     let (zmin, zmax) = polygon
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
             (a.min(p.0), b.max(p.0))
         });
-    let rmax = base.section.wheel_radius + 0.05;
-    let (width, height) = (360.0, 720.0);
+    let rmax = section.wheel_radius + 0.05;
+    let (width, height) = (560.0, 720.0);
     let scale = (height - 40.0) / rmax;
     let x = |z: f64| 20.0 + scale * (z - zmin);
     let y = |r: f64| height - 20.0 - scale * r;
@@ -470,23 +471,52 @@ fn section_svg(base: &BaseWheel) -> String {
         .map(|p| format!("{:.2},{:.2}", x(p.0), y(p.1)))
         .collect();
     let mut svg = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<polygon points=\"{}\" fill=\"#d9d9d9\" stroke=\"black\"/>\n",
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" font-family=\"sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<polygon points=\"{}\" fill=\"#d9d9d9\" stroke=\"black\"/>\n",
         points.join(" ")
     );
-    for r in [base.web_inner_radius, base.web_outer_radius] {
+    // Every radius of the base, labelled on the right; the web band's in red.
+    let label_x = x(zmax) + 16.0;
+    let radii = [
+        (section.bore_radius, "bore", "#555"),
+        (section.hub_radius, "hub", "#555"),
+        (
+            base.web_inner_radius,
+            "web band from (hub fillet end)",
+            "#c00",
+        ),
+        (
+            base.web_outer_radius,
+            "web band to (rim fillet start)",
+            "#c00",
+        ),
+        (section.inner_tyre_radius, "inner tyre", "#555"),
+        (section.wheel_radius, "wheel (rolling circle)", "#555"),
+    ];
+    for (r, name, colour) in radii {
         let _ = writeln!(
             svg,
-            "<line x1=\"{:.2}\" y1=\"{:.2}\" x2=\"{:.2}\" y2=\"{:.2}\" stroke=\"#c00\" stroke-dasharray=\"4 3\"/>",
+            "<line x1=\"{:.2}\" y1=\"{:.2}\" x2=\"{:.2}\" y2=\"{:.2}\" stroke=\"{colour}\" stroke-dasharray=\"4 3\"/>\n<text x=\"{label_x:.2}\" y=\"{:.2}\" font-size=\"11\" fill=\"{colour}\">r = {:.3} m {name}</text>",
             x(zmin) - 10.0,
             y(r),
             x(zmax) + 10.0,
-            y(r)
+            y(r),
+            y(r) + 4.0,
+            r
         );
     }
+    let (cz, cr) = section.contact_point;
     let _ = writeln!(
         svg,
-        "<text x=\"10\" y=\"16\" font-size=\"12\">section (z across, r up); web band {:.3}-{:.3} m</text>\n</svg>",
-        base.web_inner_radius, base.web_outer_radius
+        "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"3\" fill=\"#06c\"/>\n<text x=\"{:.2}\" y=\"{:.2}\" font-size=\"11\" fill=\"#06c\">contact point</text>",
+        x(cz),
+        y(cr),
+        x(cz) + 6.0,
+        y(cr) - 6.0
+    );
+    let _ = writeln!(
+        svg,
+        "<text x=\"10\" y=\"16\" font-size=\"12\">section (z across from the flange side, r up)</text>\n<text x=\"10\" y=\"32\" font-size=\"12\">tyre width {:.3} m, web width at the rim {:.3} m</text>\n</svg>",
+        section.tyre_width, section.web_width
     );
     svg
 }

@@ -95,13 +95,21 @@ pub struct PerforatedMode {
 pub enum PerforatedError {
     /// The design is infeasible (the death penalty).
     #[error("infeasible perforation scheme: {0}")]
-    Scheme(#[from] SchemeError),
-    #[error("{0}")]
+    Scheme(SchemeError),
+    #[error(transparent)]
     Mesh(#[from] SolidMeshError),
-    #[error("{0}")]
+    #[error(transparent)]
     Solver(#[from] CyclicError),
     #[error("option {0}")]
     Option(FieldError),
+}
+
+// By hand, not `#[from]`: the message carries the reason, and a source besides would
+// print it twice in an error chain.
+impl From<SchemeError> for PerforatedError {
+    fn from(reason: SchemeError) -> Self {
+        Self::Scheme(reason)
+    }
 }
 
 /// Smallest clearance of a sector's sides from the holes, in hole-edge pieces: below it the

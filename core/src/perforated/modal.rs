@@ -67,9 +67,23 @@ pub struct CyclicTimings {
 #[derive(Debug, thiserror::Error)]
 pub enum CyclicError {
     #[error("sparse algebra: {0}")]
-    Sparse(#[from] SparseError),
+    Sparse(SparseError),
     #[error("eigen-solver: {0}")]
-    Lanczos(#[from] LanczosError),
+    Lanczos(LanczosError),
+}
+
+// By hand, not `#[from]`: the messages carry the cause, and a source besides would print
+// it twice in an error chain.
+impl From<SparseError> for CyclicError {
+    fn from(error: SparseError) -> Self {
+        Self::Sparse(error)
+    }
+}
+
+impl From<LanczosError> for CyclicError {
+    fn from(error: LanczosError) -> Self {
+        Self::Lanczos(error)
+    }
 }
 
 /// Where each local dof of an element goes in a harmonic's unknowns: pairs (unknown,
