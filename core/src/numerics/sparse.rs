@@ -13,7 +13,7 @@ use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-use faer::{Par, Side};
+use faer::{Par, Side, c64};
 use std::cell::RefCell;
 use std::sync::Arc;
 use thiserror::Error;
@@ -238,11 +238,11 @@ impl SymmetricPattern {
 
     /// Adds element `e`'s matrices (row-major, square in its local dofs) into matrices with
     /// this pattern, `matrices[k]` into `values[k]`, in one pass over its scatter map.
-    pub fn add_element<const K: usize>(
+    pub fn add_element<T: Copy + std::ops::AddAssign, const K: usize>(
         &self,
-        mut values: [&mut [f64]; K],
+        mut values: [&mut [T]; K],
         e: usize,
-        matrices: [&[f64]; K],
+        matrices: [&[T]; K],
     ) {
         let map = &self.scatter[self.scatter_start[e]..self.scatter_start[e + 1]];
         for (k, &position) in map.iter().enumerate() {
@@ -276,6 +276,57 @@ impl SymmetricPattern {
             }
             y[col] += sum;
         }
+    }
+
+    /// `y = A x` for the Hermitian matrix whose lower triangle is `values`.
+    pub fn multiply_hermitian(&self, values: &[c64], x: &[c64], y: &mut [c64]) {
+        y.fill(c64::new(0.0, 0.0));
+        let col_ptr = self.symbolic.col_ptr();
+        let row_idx = self.symbolic.row_idx();
+        for col in 0..self.dim {
+            let xc = x[col];
+            let mut sum = c64::new(0.0, 0.0);
+            for p in col_ptr[col]..col_ptr[col + 1] {
+                let (row, v) = (row_idx[p], values[p]);
+                y[row] += v * xc;
+                if row != col {
+                    sum += v.conj() * x[row];
+                }
+            }
+            y[col] += sum;
+        }
+    }
+
+    /// Numeric Cholesky factorization `A = L L^H` of the Hermitian matrix whose lower
+    /// triangle is `values`, with a prior analysis of this pattern.
+    pub fn factorize_hermitian(
+        &self,
+        analysis: &CholeskyAnalysis,
+        values: &[c64],
+    ) -> Result<HermitianCholesky, SparseError> {
+        let symbolic = &analysis.symbolic;
+        let matrix = SparseColMatRef::new(self.symbolic.as_ref(), values);
+        let mut factor = vec![c64::new(0.0, 0.0); symbolic.len_val()];
+        let scratch = symbolic.factorize_numeric_llt_scratch::<c64>(Par::Seq, Default::default());
+        let mut buffer = MemBuffer::try_new(scratch)
+            .map_err(|_| SparseError::Factorization("out of memory".into()))?;
+        symbolic
+            .factorize_numeric_llt::<c64>(
+                &mut factor,
+                matrix,
+                Side::Lower,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut buffer),
+                Default::default(),
+            )
+            .map_err(|_| SparseError::NotPositiveDefinite)?;
+        Ok(HermitianCholesky {
+            layout: Arc::clone(&analysis.layout),
+            work: RefCell::new(Vec::new()),
+            factor,
+            dim: self.dim,
+        })
     }
 
     /// Symbolic Cholesky analysis (fill-reducing ordering and elimination tree).
@@ -513,6 +564,77 @@ impl NodalMatrix {
     }
 }
 
+/// The block substitution of a supernodal factor for a real (`L L^T`) or a complex
+/// (`L L^H`) scalar type: one body, two types.
+macro_rules! block_substitution {
+    ($(#[$doc:meta])* $name:ident, $t:ty, $one:expr, $minus_one:expr) => {
+            $(#[$doc])*
+            fn $name(&self, factor: &[$t], y: &mut [$t], n: usize, below: &mut [$t]) {
+            use faer::linalg::matmul::matmul;
+            use faer::linalg::triangular_solve::{
+                solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+            };
+            use faer::reborrow::{Reborrow, ReborrowMut};
+            use faer::{Accum, MatMut, MatRef};
+            let m = y.len() / n;
+            // Forward: L Z = Y.
+            for node in &self.supernodes {
+                let (rows, height, block) = self.block(node, factor);
+                let c = node.columns;
+                let diagonal = MatRef::from_column_major_slice_with_stride(block, c, c, height);
+                let under =
+                    MatRef::from_column_major_slice_with_stride(&block[c..], rows.len(), c, height);
+                let mut top =
+                    MatMut::from_column_major_slice_with_stride_mut(&mut y[node.start..], c, m, n);
+                solve_lower_triangular_in_place(diagonal, top.rb_mut(), Par::Seq);
+                let mut sums =
+                    MatMut::from_column_major_slice_mut(&mut below[..rows.len() * m], rows.len(), m);
+                matmul(
+                    sums.rb_mut(),
+                    Accum::Replace,
+                    under,
+                    top.rb(),
+                    $one,
+                    Par::Seq,
+                );
+                for j in 0..m {
+                    let column = &mut y[j * n..(j + 1) * n];
+                    for (i, &row) in rows.iter().enumerate() {
+                        column[row] -= sums[(i, j)];
+                    }
+                }
+            }
+            // Backward: L^H X = Z (L^T for a real factor).
+            for node in self.supernodes.iter().rev() {
+                let (rows, height, block) = self.block(node, factor);
+                let c = node.columns;
+                let diagonal = MatRef::from_column_major_slice_with_stride(block, c, c, height);
+                let under =
+                    MatRef::from_column_major_slice_with_stride(&block[c..], rows.len(), c, height);
+                let gathered = &mut below[..rows.len() * m];
+                for j in 0..m {
+                    let column = &y[j * n..(j + 1) * n];
+                    for (i, &row) in rows.iter().enumerate() {
+                        gathered[j * rows.len() + i] = column[row];
+                    }
+                }
+                let gathered = MatRef::from_column_major_slice(gathered, rows.len(), m);
+                let mut top =
+                    MatMut::from_column_major_slice_with_stride_mut(&mut y[node.start..], c, m, n);
+                matmul(
+                    top.rb_mut(),
+                    Accum::Add,
+                    under.adjoint(),
+                    gathered,
+                    $minus_one,
+                    Par::Seq,
+                );
+                solve_upper_triangular_in_place(diagonal.adjoint(), top, Par::Seq);
+            }
+        }
+    };
+}
+
 /// Right-hand sides solved together at most (the workspace grows with them).
 const SOLVE_COLUMNS: usize = 8;
 /// A solve of at least this many columns with a factor of at least `BLOCK_SOLVE_ENTRIES`
@@ -606,7 +728,7 @@ impl SupernodalLayout {
 
     /// A supernode's rows below its diagonal block, the height of its dense block and
     /// the block itself (column-major, `height` x `columns`).
-    fn block<'a>(&'a self, node: &Supernode, factor: &'a [f64]) -> (&'a [usize], usize, &'a [f64]) {
+    fn block<'a, T>(&'a self, node: &Supernode, factor: &'a [T]) -> (&'a [usize], usize, &'a [T]) {
         let rows = &self.rows[node.rows.clone()];
         let height = node.columns + rows.len();
         (
@@ -664,71 +786,46 @@ impl SupernodalLayout {
         }
     }
 
-    /// As [`Self::substitute`] for several columns at once with dense block kernels: per
-    /// supernode one triangular solve with its diagonal block and one matrix product with
-    /// the block below it, so the factor is read once and the work runs at matrix-product
-    /// speed; `below` is workspace of at least `widest` values per column.
-    fn substitute_block(&self, factor: &[f64], y: &mut [f64], n: usize, below: &mut [f64]) {
-        use faer::linalg::matmul::matmul;
-        use faer::linalg::triangular_solve::{
-            solve_lower_triangular_in_place, solve_upper_triangular_in_place,
-        };
-        use faer::reborrow::{Reborrow, ReborrowMut};
-        use faer::{Accum, MatMut, MatRef};
-        let m = y.len() / n;
-        // Forward: L Z = Y.
-        for node in &self.supernodes {
-            let (rows, height, block) = self.block(node, factor);
-            let c = node.columns;
-            let diagonal = MatRef::from_column_major_slice_with_stride(block, c, c, height);
-            let under =
-                MatRef::from_column_major_slice_with_stride(&block[c..], rows.len(), c, height);
-            let mut top =
-                MatMut::from_column_major_slice_with_stride_mut(&mut y[node.start..], c, m, n);
-            solve_lower_triangular_in_place(diagonal, top.rb_mut(), Par::Seq);
-            let mut sums =
-                MatMut::from_column_major_slice_mut(&mut below[..rows.len() * m], rows.len(), m);
-            matmul(
-                sums.rb_mut(),
-                Accum::Replace,
-                under,
-                top.rb(),
-                1.0,
-                Par::Seq,
-            );
-            for j in 0..m {
-                let column = &mut y[j * n..(j + 1) * n];
-                for (i, &row) in rows.iter().enumerate() {
-                    column[row] -= sums[(i, j)];
+    block_substitution!(
+        /// As [`Self::substitute`] for several columns at once with dense block kernels: per
+        /// supernode one triangular solve with its diagonal block and one matrix product with
+        /// the block below it, so the factor is read once and the work runs at matrix-product
+        /// speed; `below` is workspace of at least `widest` values per column.
+        substitute_block,
+        f64,
+        1.0,
+        -1.0
+    );
+    block_substitution!(
+        /// [`Self::substitute_block`] for a complex factor of `A = L L^H`.
+        substitute_block_hermitian,
+        c64,
+        c64::new(1.0, 0.0),
+        c64::new(-1.0, 0.0)
+    );
+
+    /// `Y <- (L L^H)^-1 Y` in place for a complex factor (columns of `n` rows), the
+    /// permutation applied around it; `work` holds `n` values per column plus `widest`
+    /// per column.
+    fn solve_hermitian(&self, factor: &[c64], x: &mut [c64], work: &mut [c64]) {
+        let n = self.dim();
+        let columns = x.len() / n;
+        let (permuted, below) = work.split_at_mut(n * columns);
+        match &self.permutation {
+            Some((forward, inverse)) => {
+                for (y, b) in permuted.chunks_exact_mut(n).zip(x.chunks_exact(n)) {
+                    for (yi, &from) in y.iter_mut().zip(forward) {
+                        *yi = b[from];
+                    }
+                }
+                self.substitute_block_hermitian(factor, permuted, n, below);
+                for (b, y) in x.chunks_exact_mut(n).zip(permuted.chunks_exact(n)) {
+                    for (bi, &at) in b.iter_mut().zip(inverse) {
+                        *bi = y[at];
+                    }
                 }
             }
-        }
-        // Backward: L^T X = Z.
-        for node in self.supernodes.iter().rev() {
-            let (rows, height, block) = self.block(node, factor);
-            let c = node.columns;
-            let diagonal = MatRef::from_column_major_slice_with_stride(block, c, c, height);
-            let under =
-                MatRef::from_column_major_slice_with_stride(&block[c..], rows.len(), c, height);
-            let gathered = &mut below[..rows.len() * m];
-            for j in 0..m {
-                let column = &y[j * n..(j + 1) * n];
-                for (i, &row) in rows.iter().enumerate() {
-                    gathered[j * rows.len() + i] = column[row];
-                }
-            }
-            let gathered = MatRef::from_column_major_slice(gathered, rows.len(), m);
-            let mut top =
-                MatMut::from_column_major_slice_with_stride_mut(&mut y[node.start..], c, m, n);
-            matmul(
-                top.rb_mut(),
-                Accum::Add,
-                under.transpose(),
-                gathered,
-                -1.0,
-                Par::Seq,
-            );
-            solve_upper_triangular_in_place(diagonal.transpose(), top, Par::Seq);
+            None => self.substitute_block_hermitian(factor, x, n, below),
         }
     }
 
@@ -920,6 +1017,40 @@ impl Cholesky {
     }
 }
 
+/// A sparse Cholesky factorization `A = L L^H` of a Hermitian matrix (the complex sector
+/// harmonics of a cyclic structure).
+pub struct HermitianCholesky {
+    layout: Arc<SupernodalLayout>,
+    /// Workspace of the solves (grown to the widest call).
+    work: RefCell<Vec<c64>>,
+    factor: Vec<c64>,
+    dim: usize,
+}
+
+impl HermitianCholesky {
+    /// Number of unknowns.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Solves `A X = B` in place for the columns of `rhs` (`dim` rows each), with the
+    /// dense block kernels.
+    pub fn solve_in_place(&self, rhs: &mut [c64]) {
+        if self.dim == 0 {
+            return;
+        }
+        let mut work = self.work.borrow_mut();
+        for chunk in rhs.chunks_mut(SOLVE_COLUMNS * self.dim) {
+            let columns = chunk.len() / self.dim;
+            let needed = chunk.len() + self.layout.widest * columns;
+            if work.len() < needed {
+                work.resize(needed, c64::new(0.0, 0.0));
+            }
+            self.layout.solve_hermitian(&self.factor, chunk, &mut work);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1046,6 +1177,61 @@ mod tests {
             pattern.add_element([&mut values], e, [&matrix]);
         }
         (pattern, values)
+    }
+
+    /// A Hermitian positive definite matrix on the plate's pattern (the SPD Laplacian plus
+    /// small imaginary parts off the diagonal, conjugate above it): its complex
+    /// factorization solves what its product gives, one column and three at once.
+    #[test]
+    fn a_hermitian_matrix_is_factorized_and_solved_in_complex_arithmetic() {
+        let (mesh, free) = plate(3);
+        let (pattern, real) = assembled(&mesh, 3, &free);
+        let col_ptr = pattern.symbolic.col_ptr();
+        let row_idx = pattern.symbolic.row_idx();
+        let mut values: Vec<c64> = real.iter().map(|&v| c64::new(v, 0.0)).collect();
+        for col in 0..pattern.dim() {
+            for p in col_ptr[col]..col_ptr[col + 1] {
+                if row_idx[p] != col {
+                    let sign = if (row_idx[p] + col) % 2 == 0 {
+                        1.0
+                    } else {
+                        -1.0
+                    };
+                    values[p].im = 0.05 * sign * real[p].abs();
+                }
+            }
+        }
+        let factor = pattern
+            .factorize_hermitian(&pattern.analyse().unwrap(), &values)
+            .unwrap();
+        let n = pattern.dim();
+        for columns in [1, 3] {
+            let x: Vec<c64> = (0..n * columns)
+                .map(|i| c64::new((0.31 * i as f64).sin(), (0.17 * i as f64).cos()))
+                .collect();
+            let mut b = vec![c64::new(0.0, 0.0); n * columns];
+            for c in 0..columns {
+                pattern.multiply_hermitian(
+                    &values,
+                    &x[c * n..(c + 1) * n],
+                    &mut b[c * n..(c + 1) * n],
+                );
+            }
+            factor.solve_in_place(&mut b);
+            for (ours, exact) in b.iter().zip(&x) {
+                assert!((ours - exact).norm() < 1e-9, "{ours} vs {exact}");
+            }
+        }
+        // Not Hermitian positive definite: refused.
+        let mut negative = values.clone();
+        for d in 0..n {
+            let p = pattern.diagonal[d];
+            negative[p] = -negative[p];
+        }
+        assert!(matches!(
+            pattern.factorize_hermitian(&pattern.analyse().unwrap(), &negative),
+            Err(SparseError::NotPositiveDefinite)
+        ));
     }
 
     #[test]

@@ -6,25 +6,26 @@
 //! sector angle and the sector harmonic k = 0 .. g / 2. Each k is one eigenproblem on one
 //! sector whose second side's dofs are the first side's turned and phased. For k = 0 and
 //! k = g / 2 the phase is +-1 and the problem is real. For the others the sector's
-//! displacement is complex, `a + i b`; the problem is solved in the real form of twice
-//! the size (the sector's real and imaginary parts as two copies of the sector coupled
-//! only through the side constraint), whose eigenvalues come in equal pairs `(a, b)`,
-//! `(-b, a)`: the Lanczos run keeps its basis orthogonal to the partners (a complex run in
-//! real arithmetic), so each pair is found once, and it stands for two modes of the wheel
-//! (a degenerate pair). A scheme without common factor (g = 1) is the whole wheel, k = 0.
+//! displacement is complex, `a + i b`, and the matrices Hermitian: they are factorized in
+//! complex arithmetic (`L L^H`), and the Lanczos run works on the real form `(a, b)`,
+//! whose eigenvalues come in equal pairs `(a, b)`, `(-b, a)`: it keeps its basis
+//! orthogonal to the partners (a complex run in real arithmetic), so each pair is found
+//! once, and it stands for two modes of the wheel (a degenerate pair). A scheme without
+//! common factor (g = 1) is the whole wheel, k = 0.
 //!
-//! Per harmonic: one sparse Cholesky factorization of `K - sigma M` and a shift-invert
-//! Lanczos run (`crate::numerics`), continued until the next eigenvalue estimate lies
-//! above the limit. The element matrices are computed once and shared by every k, and so
-//! are the sparsity pattern and its symbolic analysis (one for the real harmonics, one for
-//! the complex ones).
+//! Per harmonic: one sparse Cholesky factorization of `K - sigma M` and a block
+//! shift-invert Lanczos run (`crate::numerics`), continued until every mode below the
+//! limit is converged and one is known to lie above it. The element matrices are computed
+//! once and shared by every k, and so are the sparsity pattern and its symbolic analysis
+//! (every harmonic has the same unknowns).
 
 use super::mesh::SectorMesh;
 use crate::fe::material::Material;
 use crate::fe::solid::{WEDGE_DOFS, WEDGE_NODES, wedge_matrices};
 use crate::numerics::block_lanczos::BlockLanczos;
-use crate::numerics::lanczos::{LanczosError, LanczosOptions, SparsePencil};
-use crate::numerics::sparse::{CholeskyAnalysis, SparseError, SymmetricPattern};
+use crate::numerics::lanczos::{LanczosError, LanczosOptions, ShiftedPencil, SparsePencil};
+use crate::numerics::sparse::{CholeskyAnalysis, HermitianCholesky, SparseError, SymmetricPattern};
+use faer::c64;
 use std::f64::consts::{PI, TAU};
 use std::time::{Duration, Instant};
 
@@ -49,7 +50,7 @@ pub struct HarmonicSolution {
 #[derive(Clone, Debug)]
 pub struct CyclicSolution {
     pub harmonics: Vec<HarmonicSolution>,
-    /// Unknowns of the largest harmonic problem.
+    /// Real unknowns of the largest harmonic problem (a complex unknown counts twice).
     pub largest_problem: usize,
     pub timings: CyclicTimings,
 }
@@ -87,8 +88,8 @@ impl From<LanczosError> for CyclicError {
 }
 
 /// Where each local dof of an element goes in a harmonic's unknowns: pairs (unknown,
-/// coefficient), for the real copy and (complex harmonics) the imaginary copy.
-type DofMap = Vec<Vec<(usize, f64)>>;
+/// complex coefficient).
+type DofMap = Vec<Vec<(usize, c64)>>;
 
 /// The unknowns of one harmonic.
 struct Reduction {
@@ -135,6 +136,7 @@ impl Reduction {
         }
     }
 
+    /// Real unknowns of the harmonic (a complex one counts twice).
     fn unknowns(&self) -> usize {
         if self.complex {
             2 * self.free_dofs
@@ -143,12 +145,11 @@ impl Reduction {
         }
     }
 
-    /// Maps of an element's 45 local dofs for the real copy (`copy` 0) or the imaginary
-    /// one (1): the displacement of the copy at each local dof as a combination of the
-    /// unknowns.
-    fn local_map(&self, element: &[usize; WEDGE_NODES], copy: usize) -> DofMap {
-        let offset = if copy == 1 { self.free_dofs } else { 0 };
-        let (cr, ci) = self.phase;
+    /// The map of an element's 45 local dofs: the (complex) displacement at each local
+    /// dof as a combination of the unknowns, `u_second = e^(i k alpha) R u_first` on the
+    /// second side.
+    fn local_map(&self, element: &[usize; WEDGE_NODES]) -> DofMap {
+        let phase = c64::new(self.phase.0, self.phase.1);
         let (c, s) = (self.alpha.cos(), self.alpha.sin());
         let rotation = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]];
         let mut map = Vec::with_capacity(WEDGE_DOFS);
@@ -156,24 +157,17 @@ impl Reduction {
             for (a, rotation_row) in rotation.iter().enumerate() {
                 let mut entries = Vec::new();
                 if self.first_dof[node] != usize::MAX {
-                    entries.push((offset + self.first_dof[node] + a, 1.0));
+                    entries.push((self.first_dof[node] + a, c64::new(1.0, 0.0)));
                 } else if let Some(first) = self.partner[node]
                     && self.first_dof[first] != usize::MAX
                 {
-                    // u_second = e^(i k alpha) R u_first: real copy cr R a - ci R b,
-                    // imaginary copy ci R a + cr R b.
-                    let (on_real, on_imaginary) = if copy == 0 { (cr, -ci) } else { (ci, cr) };
                     // Every entry the rotation can have (not only the non-zero ones): the
-                    // pattern then depends only on whether the harmonic is complex.
+                    // pattern is then the same for every harmonic.
                     for (b, &rab) in rotation_row.iter().enumerate() {
                         if (a == 2) != (b == 2) {
                             continue;
                         }
-                        let dof = self.first_dof[first] + b;
-                        entries.push((dof, on_real * rab));
-                        if self.complex {
-                            entries.push((self.free_dofs + dof, on_imaginary * rab));
-                        }
+                        entries.push((self.first_dof[first] + b, phase * rab));
                     }
                 }
                 map.push(entries);
@@ -183,55 +177,50 @@ impl Reduction {
     }
 }
 
-/// A harmonic's element: its unknowns and the matrices on them (row-major).
+/// A harmonic's element: the matrices on its unknowns (`map_dofs` order, row-major).
 struct ReducedElement {
-    dofs: Vec<usize>,
-    stiffness: Vec<f64>,
-    mass: Vec<f64>,
+    stiffness: Vec<c64>,
+    mass: Vec<c64>,
 }
 
-/// `sum_copies G^T A G` for the copies' local maps.
-fn reduce(maps: &[DofMap], stiffness: &[f64], nodal_mass: &[f64]) -> ReducedElement {
-    let mut dofs: Vec<usize> = maps
-        .iter()
-        .flat_map(|m| m.iter().flatten().map(|&(d, _)| d))
-        .collect();
+/// The unknowns an element's local map reaches, ascending.
+fn map_dofs(map: &DofMap) -> Vec<usize> {
+    let mut dofs: Vec<usize> = map.iter().flatten().map(|&(d, _)| d).collect();
     dofs.sort_unstable();
     dofs.dedup();
+    dofs
+}
+
+/// `G^H A G` for the element's local map G.
+fn reduce(map: &DofMap, stiffness: &[f64], nodal_mass: &[f64]) -> ReducedElement {
+    let dofs = map_dofs(map);
     let n = dofs.len();
     let position = |d: usize| dofs.binary_search(&d).expect("a dof of the element");
-    let mut k = vec![0.0; n * n];
-    let mut m = vec![0.0; n * n];
-    for map in maps {
-        let local: Vec<Vec<(usize, f64)>> = map
-            .iter()
-            .map(|entries| entries.iter().map(|&(d, c)| (position(d), c)).collect())
-            .collect();
-        for i in 0..WEDGE_DOFS {
-            if local[i].is_empty() {
-                continue;
-            }
-            for j in 0..WEDGE_DOFS {
-                if local[j].is_empty() {
-                    continue;
-                }
-                let kij = stiffness[i * WEDGE_DOFS + j];
-                let mij = if i % 3 == j % 3 {
-                    nodal_mass[(i / 3) * WEDGE_NODES + j / 3]
-                } else {
-                    0.0
-                };
-                for &(p, cp) in &local[i] {
-                    for &(q, cq) in &local[j] {
-                        k[p * n + q] += cp * cq * kij;
-                        m[p * n + q] += cp * cq * mij;
-                    }
+    let local: Vec<Vec<(usize, c64)>> = map
+        .iter()
+        .map(|entries| entries.iter().map(|&(d, c)| (position(d), c)).collect())
+        .collect();
+    let zero = c64::new(0.0, 0.0);
+    let mut k = vec![zero; n * n];
+    let mut m = vec![zero; n * n];
+    for i in 0..WEDGE_DOFS {
+        for j in 0..WEDGE_DOFS {
+            let kij = stiffness[i * WEDGE_DOFS + j];
+            let mij = if i % 3 == j % 3 {
+                nodal_mass[(i / 3) * WEDGE_NODES + j / 3]
+            } else {
+                0.0
+            };
+            for &(p, cp) in &local[i] {
+                for &(q, cq) in &local[j] {
+                    let weight = cp.conj() * cq;
+                    k[p * n + q] += weight * kij;
+                    m[p * n + q] += weight * mij;
                 }
             }
         }
     }
     ReducedElement {
-        dofs,
         stiffness: k,
         mass: m,
     }
@@ -265,66 +254,47 @@ pub fn cyclic_modes(
     let limit = (TAU * max_frequency).powi(2);
     let mut harmonics = Vec::new();
     let mut largest_problem = 0;
-    let mut patterns: [Option<(SymmetricPattern, CholeskyAnalysis)>; 2] = [None, None];
+    // One pattern and symbolic analysis for every harmonic (the same unknowns).
+    let mut pattern: Option<(SymmetricPattern, CholeskyAnalysis)> = None;
+    // A shift below the spectrum: the bore is clamped, K is positive definite.
+    let shift = -(TAU * 10.0).powi(2);
     for k in 0..=sector.sectors / 2 {
         let assembly = Instant::now();
         let reduction = Reduction::new(sector, k);
-        let copies = if reduction.complex { 2 } else { 1 };
-        let mut reduced = Vec::with_capacity(copies * elements.len());
-        for (e, element) in sector.mesh.elements.iter().enumerate() {
-            let on_side = element.iter().any(|&n| reduction.partner[n].is_some());
-            let matrices = &elements[e];
-            if on_side {
-                let maps: Vec<DofMap> = (0..copies)
-                    .map(|c| reduction.local_map(element, c))
-                    .collect();
-                reduced.push(reduce(&maps, &matrices.stiffness, &matrices.nodal_mass));
-            } else {
-                for c in 0..copies {
-                    let map = reduction.local_map(element, c);
-                    reduced.push(reduce(&[map], &matrices.stiffness, &matrices.nodal_mass));
-                }
-            }
-        }
         let unknowns = reduction.unknowns();
         largest_problem = largest_problem.max(unknowns);
-        // One pattern and symbolic analysis for the real harmonics, one for the complex.
-        let slot = &mut patterns[usize::from(reduction.complex)];
-        if slot.is_none() {
-            let identity: Vec<Option<usize>> = (0..unknowns).map(Some).collect();
-            let pattern =
-                SymmetricPattern::new(reduced.len(), |v| reduced[v].dofs.clone(), &identity)?;
-            let analysis = pattern.analyse()?;
-            *slot = Some((pattern, analysis));
+        let mesh_elements = &sector.mesh.elements;
+        if pattern.is_none() {
+            let identity: Vec<Option<usize>> = (0..reduction.free_dofs).map(Some).collect();
+            let built = SymmetricPattern::new(
+                mesh_elements.len(),
+                |e| map_dofs(&reduction.local_map(&mesh_elements[e])),
+                &identity,
+            )?;
+            let analysis = built.analyse()?;
+            pattern = Some((built, analysis));
         }
-        let (pattern, analysis) = slot.as_ref().expect("the pattern was just made");
-        let mut stiffness = pattern.zeros();
-        let mut mass = pattern.zeros();
-        for (v, element) in reduced.iter().enumerate() {
+        let (pattern, analysis) = pattern.as_ref().expect("the pattern was just made");
+        // Each element reduced and added in turn (the reduced matrices are not kept).
+        let mut stiffness = vec![c64::new(0.0, 0.0); pattern.nnz()];
+        let mut mass = stiffness.clone();
+        for (e, (element, matrices)) in mesh_elements.iter().zip(&elements).enumerate() {
+            let reduced = reduce(
+                &reduction.local_map(element),
+                &matrices.stiffness,
+                &matrices.nodal_mass,
+            );
             pattern.add_element(
                 [&mut stiffness, &mut mass],
-                v,
-                [&element.stiffness, &element.mass],
+                e,
+                [&reduced.stiffness, &reduced.mass],
             );
         }
-        drop(reduced);
-        // A shift below the spectrum: the bore is clamped, K is positive definite.
-        let shift = -(TAU * 10.0).powi(2);
-        let shifted: Vec<f64> = stiffness
+        let shifted: Vec<c64> = stiffness
             .iter()
             .zip(&mass)
-            .map(|(k, m)| k - shift * m)
+            .map(|(k, m)| k - m * shift)
             .collect();
-        timings.assembly += assembly.elapsed();
-        let factorization = Instant::now();
-        let factor = pattern.factorize(analysis, &shifted)?;
-        timings.factorization += factorization.elapsed();
-        let solve = Instant::now();
-        let pencil = SparsePencil {
-            factor: &factor,
-            pattern,
-            mass: &mass,
-        };
         let mut lanczos = BlockLanczos::new(
             shift,
             LANCZOS_BLOCK,
@@ -333,14 +303,43 @@ pub fn cyclic_modes(
                 ..LanczosOptions::default()
             },
         );
-        if reduction.complex {
-            // One member of each degenerate pair (a, b), (-b, a): the complex run.
-            lanczos = lanczos.for_real_form(reduction.free_dofs);
-        }
         // Every mode up to the limit, and one known to lie above it.
-        let pairs = lanczos.up_to(&pencil, limit, ESTIMATE_TOLERANCE, LANCZOS_BLOCK)?;
+        let pairs = if reduction.complex {
+            // Hermitian: factorized in complex arithmetic; the Lanczos run works on the
+            // real form (a, b) of a + i b and finds each degenerate pair once.
+            timings.assembly += assembly.elapsed();
+            let factorization = Instant::now();
+            let factor = pattern.factorize_hermitian(analysis, &shifted)?;
+            timings.factorization += factorization.elapsed();
+            let solve = Instant::now();
+            let pencil = HermitianPencil {
+                factor: &factor,
+                pattern,
+                mass: &mass,
+            };
+            lanczos = lanczos.for_real_form(reduction.free_dofs);
+            let pairs = lanczos.up_to(&pencil, limit, ESTIMATE_TOLERANCE, LANCZOS_BLOCK)?;
+            timings.lanczos += solve.elapsed();
+            pairs
+        } else {
+            // Real: the phases are +-1, the imaginary parts zero.
+            let real = |values: &[c64]| values.iter().map(|v| v.re).collect::<Vec<f64>>();
+            let (shifted, mass) = (real(&shifted), real(&mass));
+            timings.assembly += assembly.elapsed();
+            let factorization = Instant::now();
+            let factor = pattern.factorize(analysis, &shifted)?;
+            timings.factorization += factorization.elapsed();
+            let solve = Instant::now();
+            let pencil = SparsePencil {
+                factor: &factor,
+                pattern,
+                mass: &mass,
+            };
+            let pairs = lanczos.up_to(&pencil, limit, ESTIMATE_TOLERANCE, LANCZOS_BLOCK)?;
+            timings.lanczos += solve.elapsed();
+            pairs
+        };
         let (eigenvalues, kept, solves) = (pairs.values, &pairs.vectors, pairs.steps);
-        timings.lanczos += solve.elapsed();
         let shapes = kept.iter().map(|v| expand(sector, &reduction, v)).collect();
         harmonics.push(HarmonicSolution {
             harmonic: k,
@@ -355,6 +354,50 @@ pub fn cyclic_modes(
         largest_problem,
         timings,
     })
+}
+
+/// A Hermitian pencil seen in its real form: vectors `(a, b)` of twice the unknowns stand
+/// for `a + i b`; solves and products run in complex arithmetic.
+struct HermitianPencil<'a> {
+    factor: &'a HermitianCholesky,
+    pattern: &'a SymmetricPattern,
+    mass: &'a [c64],
+}
+
+impl HermitianPencil<'_> {
+    fn complex(x: &[f64], n: usize) -> Vec<c64> {
+        x.chunks_exact(2 * n)
+            .flat_map(|v| (0..n).map(move |i| c64::new(v[i], v[n + i])))
+            .collect()
+    }
+
+    fn real_form(z: &[c64], n: usize, x: &mut [f64]) {
+        for (v, w) in x.chunks_exact_mut(2 * n).zip(z.chunks_exact(n)) {
+            for i in 0..n {
+                v[i] = w[i].re;
+                v[n + i] = w[i].im;
+            }
+        }
+    }
+}
+
+impl ShiftedPencil for HermitianPencil<'_> {
+    fn dim(&self) -> usize {
+        2 * self.pattern.dim()
+    }
+    fn solve(&self, x: &mut [f64]) {
+        let n = self.pattern.dim();
+        let mut z = Self::complex(x, n);
+        self.factor.solve_in_place(&mut z);
+        Self::real_form(&z, n, x);
+    }
+    fn mass(&self, x: &[f64], y: &mut [f64]) {
+        let n = self.pattern.dim();
+        let z = Self::complex(x, n);
+        let mut mz = vec![c64::new(0.0, 0.0); n];
+        self.pattern.multiply_hermitian(self.mass, &z, &mut mz);
+        Self::real_form(&mz, n, y);
+    }
 }
 
 /// The sector shape of every node from a harmonic's unknowns (see
