@@ -642,8 +642,12 @@ fn perforated_modal_command_writes_modes_mesh_and_drawings() {
         .map(|l| l.rsplit(',').next().unwrap().parse().unwrap())
         .collect();
     assert!(differences.len() >= 8, "{comparison}");
-    // Even this coarse 3D mesh is within 0.6 % of the axisymmetric model, mode by mode.
-    assert!(differences.iter().all(|d| d.abs() < 2.0), "{comparison}");
+    // Even this coarse 3D mesh is within 0.6 % of the axisymmetric model, mode by mode
+    // (measured: 0.53 %), and the stiffer of the two.
+    assert!(
+        differences.iter().all(|&d| d > 0.0 && d < 0.6),
+        "{comparison}"
+    );
     assert_refused(
         &[
             "perforated-modal",

@@ -21,7 +21,7 @@
 
 use super::mesh::SectorMesh;
 use crate::fe::material::Material;
-use crate::fe::solid::{WEDGE_DOFS, WEDGE_NODES, wedge_matrices};
+use crate::fe::solid::{WEDGE_DOFS, WEDGE_NODES, WedgeMatrices, wedge_matrices};
 use crate::numerics::block_lanczos::BlockLanczos;
 use crate::numerics::lanczos::{LanczosError, LanczosOptions, ShiftedPencil, SparsePencil};
 use crate::numerics::sparse::{CholeskyAnalysis, HermitianCholesky, SparseError, SymmetricPattern};
@@ -275,26 +275,6 @@ pub fn cyclic_modes(
             pattern = Some((built, analysis));
         }
         let (pattern, analysis) = pattern.as_ref().expect("the pattern was just made");
-        // Each element reduced and added in turn (the reduced matrices are not kept).
-        let mut stiffness = vec![c64::new(0.0, 0.0); pattern.nnz()];
-        let mut mass = stiffness.clone();
-        for (e, (element, matrices)) in mesh_elements.iter().zip(&elements).enumerate() {
-            let reduced = reduce(
-                &reduction.local_map(element),
-                &matrices.stiffness,
-                &matrices.nodal_mass,
-            );
-            pattern.add_element(
-                [&mut stiffness, &mut mass],
-                e,
-                [&reduced.stiffness, &reduced.mass],
-            );
-        }
-        let shifted: Vec<c64> = stiffness
-            .iter()
-            .zip(&mass)
-            .map(|(k, m)| k - m * shift)
-            .collect();
         let mut lanczos = BlockLanczos::new(
             shift,
             LANCZOS_BLOCK,
@@ -307,6 +287,7 @@ pub fn cyclic_modes(
         let pairs = if reduction.complex {
             // Hermitian: factorized in complex arithmetic; the Lanczos run works on the
             // real form (a, b) of a + i b and finds each degenerate pair once.
+            let (shifted, mass) = assemble(pattern, sector, &elements, &reduction, shift, |v| v);
             timings.assembly += assembly.elapsed();
             let factorization = Instant::now();
             let factor = pattern.factorize_hermitian(analysis, &shifted)?;
@@ -323,8 +304,7 @@ pub fn cyclic_modes(
             pairs
         } else {
             // Real: the phases are +-1, the imaginary parts zero.
-            let real = |values: &[c64]| values.iter().map(|v| v.re).collect::<Vec<f64>>();
-            let (shifted, mass) = (real(&shifted), real(&mass));
+            let (shifted, mass) = assemble(pattern, sector, &elements, &reduction, shift, |v| v.re);
             timings.assembly += assembly.elapsed();
             let factorization = Instant::now();
             let factor = pattern.factorize(analysis, &shifted)?;
@@ -354,6 +334,42 @@ pub fn cyclic_modes(
         largest_problem,
         timings,
     })
+}
+
+/// The shifted stiffness `K - shift M` and the mass of one harmonic on `pattern`, each
+/// element reduced and added in turn (the reduced matrices are not kept), the entries
+/// taken as `scalar` gives them (the real part for a real harmonic).
+fn assemble<T>(
+    pattern: &SymmetricPattern,
+    sector: &SectorMesh,
+    elements: &[WedgeMatrices],
+    reduction: &Reduction,
+    shift: f64,
+    scalar: impl Fn(c64) -> T,
+) -> (Vec<T>, Vec<T>)
+where
+    T: Copy
+        + Default
+        + std::ops::AddAssign
+        + std::ops::Sub<Output = T>
+        + std::ops::Mul<f64, Output = T>,
+{
+    let mut stiffness = vec![T::default(); pattern.nnz()];
+    let mut mass = stiffness.clone();
+    for (e, (element, matrices)) in sector.mesh.elements.iter().zip(elements).enumerate() {
+        let reduced = reduce(
+            &reduction.local_map(element),
+            &matrices.stiffness,
+            &matrices.nodal_mass,
+        );
+        let k: Vec<T> = reduced.stiffness.iter().map(|&v| scalar(v)).collect();
+        let m: Vec<T> = reduced.mass.iter().map(|&v| scalar(v)).collect();
+        pattern.add_element([&mut stiffness, &mut mass], e, [&k, &m]);
+    }
+    for (k, &m) in stiffness.iter_mut().zip(&mass) {
+        *k = *k - m * shift;
+    }
+    (stiffness, mass)
 }
 
 /// A Hermitian pencil seen in its real form: vectors `(a, b)` of twice the unknowns stand
