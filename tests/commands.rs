@@ -314,6 +314,19 @@ fn response_surfaces_sweep_every_pair_through_the_workers() {
     );
 }
 
+/// `optimise CONFIG` into `run_dir` with two in-process workers.
+fn optimise_embedded(config: &std::path::Path, run_dir: &std::path::Path) -> std::process::Output {
+    master(&[
+        "optimise",
+        config.to_str().unwrap(),
+        "--run-dir",
+        run_dir.to_str().unwrap(),
+        "--no-multicast",
+        "--local-workers",
+        "2",
+    ])
+}
+
 #[test]
 fn a_wheel_run_ends_with_its_report() {
     let dir = scratch("report");
@@ -324,16 +337,7 @@ fn a_wheel_run_ends_with_its_report() {
         .replace("max_element_size = 0.014", "max_element_size = 0.02");
     std::fs::write(&config, text).unwrap();
     let run_dir = dir.join("run");
-    let run = master(&[
-        "optimise",
-        config.to_str().unwrap(),
-        "--run-dir",
-        run_dir.to_str().unwrap(),
-        "--no-multicast",
-        "--local-workers",
-        "2",
-    ]);
-    assert_success(&run);
+    assert_success(&optimise_embedded(&config, &run_dir));
     for file in [
         "convergence.svg",
         "correlation.svg",
@@ -354,6 +358,37 @@ fn a_wheel_run_ends_with_its_report() {
     let run = master(&["report", run_dir.to_str().unwrap()]);
     assert!(run.status.success());
     assert!(run_dir.join("report/summary.md").is_file());
+}
+
+#[test]
+fn a_perforation_study_runs_through_the_workers() {
+    // The straight-web study config with a tiny budget, a coarse mesh, modes below 1.5 kHz
+    // and a quick force: every design through the distributed path.
+    let dir = scratch("perforated-study");
+    let config = dir.join("tiny.toml");
+    let text = include_str!("../configs/perforated-straight.toml")
+        .replace("population = 50", "population = 4")
+        .replace("max_generations = 1000", "max_generations = 1")
+        + &quick_perforated_tables("problem.perforated_wheel.");
+    std::fs::write(&config, text).unwrap();
+    let run_dir = dir.join("run");
+    assert_success(&optimise_embedded(&config, &run_dir));
+    let evaluations = std::fs::read_to_string(run_dir.join("evaluations.csv")).unwrap();
+    let header = evaluations.lines().next().unwrap();
+    for column in ["law_dba", "mass_kg", "modes"] {
+        assert!(header.contains(column), "{header}");
+    }
+    let rows = evaluations.lines().count() - 1;
+    assert!(rows >= 4, "{evaluations}");
+    assert!(
+        evaluations.contains("feasible"),
+        "no feasible design: {evaluations}"
+    );
+    let best: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run_dir.join("best.json")).unwrap()).unwrap();
+    let law = best["best"]["objective"].as_f64();
+    assert!(law.is_some_and(|l| l.is_finite() && l > 60.0), "{best}");
+    assert_eq!(best["best"]["objectives"][1][0], "mass_kg");
 }
 
 #[test]
@@ -489,6 +524,110 @@ fn track_command_runs_the_deformable_model_on_an_outline_file() {
         ],
         "track.rail_outline",
     );
+}
+
+/// Options of a quick perforated-wheel analysis, its tables under `prefix`: a coarse
+/// mesh, modes below 1.5 kHz, a 0.25 s force to 4 kHz on the Timoshenko track.
+fn quick_perforated_tables(prefix: &str) -> String {
+    format!(
+        "[{prefix}modal]\nmax_frequency = 1500.0\n[{prefix}modal.mesh]\n\
+         section_element_size = 0.03\nweb_element_size = 0.06\nhole_element_size = 0.02\n\
+         circumferential_element_size = 0.06\nweb_layers = 1\n\
+         [{prefix}force]\nsample_rate_hz = 16384.0\nduration_s = 0.25\nhighest_hz = 4000.0\n\
+         [{prefix}force.track]\nmodel = \"timoshenko\"\n\
+         [{prefix}force.wheel_modal]\nmax_element_size = 0.02\n\
+         modes = {{ below = {{ frequency_hz = 5000.0 }} }}\n\
+         [{prefix}noise]\nlast_band = 36\n"
+    )
+}
+
+#[test]
+fn perforated_noise_command_writes_force_bands_and_shares() {
+    let dir = scratch("perforated-noise");
+    let config = dir.join("quick.toml");
+    std::fs::write(&config, quick_perforated_tables("")).unwrap();
+    let out = dir.join("out");
+    let args = |seed: &str, out: &std::path::Path| {
+        master(&[
+            "perforated-noise",
+            "--scheme",
+            "6:0.26:0.03",
+            "--config",
+            config.to_str().unwrap(),
+            "--seed",
+            seed,
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let run = args("5", &out);
+    assert_success(&run);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(stdout.contains("L_A,W = "), "{stdout}");
+    // Bands 17..36 with finite levels; the record of 4096 samples; the lines every 4 Hz.
+    let bands = std::fs::read_to_string(out.join("noise.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = bands
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 20, "{bands}");
+    assert!(rows.iter().all(|r| r[3].is_finite()));
+    let samples = std::fs::read_to_string(out.join("contact_force.csv")).unwrap();
+    assert_eq!(samples.lines().count(), 1 + 4096);
+    let lines = std::fs::read_to_string(out.join("contact_force_lines.csv")).unwrap();
+    assert!(lines.lines().nth(1).unwrap().starts_with("48,"), "{lines}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("noise.json")).unwrap()).unwrap();
+    // L_A,W is the energy sum of the A-weighted bands.
+    let law = json["law_dba"].as_f64().unwrap();
+    let sum: f64 = rows.iter().map(|r| 10f64.powf(r[4] / 10.0)).sum();
+    assert!((10.0 * sum.log10() - law).abs() < 0.01, "{law}");
+    // The shares of the modes sum to one, and the modal report is beside them.
+    let shares = std::fs::read_to_string(out.join("mode_shares.csv")).unwrap();
+    let total: f64 = shares
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap().parse::<f64>().unwrap())
+        .sum();
+    assert!((total - 1.0).abs() < 1e-4, "{total}");
+    let vtk = std::fs::read_to_string(out.join("surface_velocity.vtk")).unwrap();
+    assert!(vtk.contains("SCALARS rms_normal_velocity"));
+    for file in [
+        "modes.csv",
+        "contact_force_time.svg",
+        "contact_force_spectrum.svg",
+        "noise.svg",
+    ] {
+        assert!(out.join(file).is_file(), "{file} missing");
+    }
+    // Another seed: other phases, so another signal, but the same line levels.
+    let other = dir.join("other");
+    assert_success(&args("6", &other));
+    let other_lines = std::fs::read_to_string(other.join("contact_force_lines.csv")).unwrap();
+    let level = |text: &str| -> Vec<String> {
+        text.lines()
+            .map(|l| l.split(',').take(2).collect::<Vec<_>>().join(","))
+            .collect()
+    };
+    assert_eq!(level(&lines), level(&other_lines));
+    assert_ne!(
+        std::fs::read_to_string(other.join("contact_force.csv")).unwrap(),
+        samples
+    );
+    // A bad option is named.
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[force]\nsample_rate_hz = 1000.0\n").unwrap();
+    let run = master(&[
+        "perforated-noise",
+        "--config",
+        bad.to_str().unwrap(),
+        "--out",
+        dir.join("never").to_str().unwrap(),
+    ]);
+    assert!(!run.status.success());
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("force.sample_rate_hz"), "{stderr}");
 }
 
 #[test]

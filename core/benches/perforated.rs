@@ -3,9 +3,12 @@
 //! wheel (8 sectors), the thesis's straight-web best one-layer scheme (6 holes, 6
 //! sectors) and a two-layer scheme whose hole counts share no factor (7 and 9 holes: the
 //! whole wheel, no cyclic symmetry), by stage, with the problem sizes and the peak
-//! resident memory of the process. Run with
-//! `cargo bench -p quietwheel-core --bench perforated`.
+//! resident memory of the process; then, for each design, the time-domain response and
+//! sound power under the study's contact force (built once first, and timed apart). Run
+//! with `cargo bench -p quietwheel-core --bench perforated`.
 
+use quietwheel_core::acoustics::contact_force::{ContactForce, ContactForceConfig, contact_force};
+use quietwheel_core::acoustics::perforated_noise::{PerforatedNoiseOptions, perforated_noise};
 use quietwheel_core::fe::material::Material;
 use quietwheel_core::perforated::base::{BaseWeb, BaseWheel};
 use quietwheel_core::perforated::scheme::PerforationScheme;
@@ -21,7 +24,7 @@ fn peak_memory_mib() -> Option<f64> {
 }
 
 /// Median of `runs` analyses of `scheme`, printed by stage.
-fn report(name: &str, scheme: &str, runs: usize) {
+fn report(name: &str, scheme: &str, runs: usize, force: &ContactForce) {
     let base = BaseWheel::template(BaseWeb::Straight).expect("base wheel");
     let scheme = PerforationScheme::parse(scheme).expect("scheme");
     let options = PerforatedModalOptions::default();
@@ -58,10 +61,43 @@ fn report(name: &str, scheme: &str, runs: usize) {
         ms(t.lanczos),
         peak_memory_mib().unwrap_or(f64::NAN)
     );
+    let options = PerforatedNoiseOptions::default();
+    let mut noise_times: Vec<Duration> = (0..3)
+        .map(|_| {
+            let start = Instant::now();
+            perforated_noise(modes, &base, force, &options).expect("sound power");
+            start.elapsed()
+        })
+        .collect();
+    noise_times.sort();
+    println!(
+        "  response and sound power ({} samples): median of 3 {:.0} ms; peak memory {:.0} MiB",
+        force.samples.len(),
+        ms(noise_times[1]),
+        peak_memory_mib().unwrap_or(f64::NAN)
+    );
 }
 
 fn main() {
-    report("unperforated straight web", "none", 3);
-    report("straight web, 6 holes", "6:0.26039:0.03031", 3);
-    report("straight web, 7 + 9 holes", "7:0.25:0.03+9:0.37:0.03", 1);
+    let base = BaseWheel::template(BaseWeb::Straight).expect("base wheel");
+    let start = Instant::now();
+    let force = contact_force(
+        &ContactForceConfig::default(),
+        &base.section,
+        &Material::steel(),
+    )
+    .expect("contact force");
+    println!(
+        "contact force (once per study: deformable track on {} lines, base wheel modes): {:.1} s",
+        force.frequencies_hz.len(),
+        start.elapsed().as_secs_f64()
+    );
+    report("unperforated straight web", "none", 3, &force);
+    report("straight web, 6 holes", "6:0.26039:0.03031", 3, &force);
+    report(
+        "straight web, 7 + 9 holes",
+        "7:0.25:0.03+9:0.37:0.03",
+        1,
+        &force,
+    );
 }

@@ -9,6 +9,9 @@ use crate::analytic::{
 use crate::evaluation::{EvaluationLimits, Evaluator, Objectives};
 use crate::field::FieldError;
 use crate::genome::GenomeSchema;
+use crate::pipeline::perforated_wheel::{
+    PerforatedObjectives, PerforatedProblemConfig, PerforatedWheelEvaluator, check_genes,
+};
 use crate::pipeline::wheel_section::{WheelObjectives, WheelProblemConfig, WheelSectionEvaluator};
 use serde::{Deserialize, Serialize};
 
@@ -22,10 +25,15 @@ pub enum Problem {
     /// The wheel section x1..x4 (thesis 3.3.2): NF-max and LAW-min objectives, fatigue
     /// death penalty.
     WheelSection(Box<WheelProblemConfig>),
+    /// The perforation scheme of a 3D wheel (thesis 3.3.1): n_layer and N, X, R per layer,
+    /// L_A,W with radiation efficiency 1; an unbuildable scheme is infeasible.
+    PerforatedWheel(Box<PerforatedProblemConfig>),
 }
 
 /// Where the wheel section problem's table sits in a run config.
 const WHEEL_SECTION: &str = "problem.wheel_section";
+/// Where the perforation problem's table sits in a run config.
+const PERFORATED_WHEEL: &str = "problem.perforated_wheel";
 
 /// Everything a worker needs to evaluate genomes of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -51,6 +59,7 @@ impl EvaluationConfig {
             Problem::ConstrainedRastrigin(_) => RastriginObjectives::names(),
             Problem::ConstrainedHimmelblau(_) => HimmelblauObjectives::names(),
             Problem::WheelSection(_) => WheelObjectives::names(),
+            Problem::PerforatedWheel(_) => PerforatedObjectives::names(),
         }
     }
 
@@ -101,6 +110,10 @@ impl EvaluationConfig {
                 }
                 c.validate().map_err(|e| e.within(WHEEL_SECTION))?;
             }
+            Problem::PerforatedWheel(c) => {
+                check_genes(&self.genes)?;
+                c.validate().map_err(|e| e.within(PERFORATED_WHEEL))?;
+            }
         }
         Ok(())
     }
@@ -127,6 +140,10 @@ impl EvaluationConfig {
             Problem::WheelSection(c) => Box::new(
                 WheelSectionEvaluator::new(c.as_ref().clone(), limits)
                     .map_err(|e| e.within(WHEEL_SECTION))?,
+            ),
+            Problem::PerforatedWheel(c) => Box::new(
+                PerforatedWheelEvaluator::new(c.as_ref().clone())
+                    .map_err(|e| e.within(PERFORATED_WHEEL))?,
             ),
         })
     }

@@ -7,6 +7,7 @@ pub mod config;
 pub mod dispatch;
 pub mod ga;
 pub mod optimise;
+pub mod perforated_noise_report;
 pub mod perforated_report;
 pub mod plot;
 pub mod rng;

@@ -6,7 +6,9 @@ use quietwheel_core::FieldError;
 use quietwheel_master::config::{ConfigError, RunConfig};
 use quietwheel_master::optimise::{Optimisation, Summary};
 use quietwheel_master::runner::{RunNetwork, default_local_workers, dispatch_options, new_run_id};
-use quietwheel_master::{bench, perforated_report, track_report, wheel_report};
+use quietwheel_master::{
+    bench, perforated_noise_report, perforated_report, track_report, wheel_report,
+};
 use quietwheel_worker::NetworkArgs;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -61,6 +63,11 @@ enum Command {
     /// JSON) with harmonic, purity and class, the mesh and mode shapes (VTK), drawings of
     /// the planform and section (SVG). Exit status 3 for an infeasible scheme.
     PerforatedModal(perforated_report::PerforatedModalArgs),
+    /// Sound power of a perforated wheel (thesis 2.3.4, 2.6.1.2): the contact force of
+    /// the study (time signal and lines, CSV and SVG), the modal time-domain response
+    /// and the band SWL with radiation efficiency 1, L_A,W and the modes' shares (CSV,
+    /// JSON, SVG), beside the modal report. Exit status 3 for an infeasible scheme.
+    PerforatedNoise(perforated_noise_report::PerforatedNoiseArgs),
     /// Print the default modal config (wheel template, modal options, material).
     DefaultModalConfig,
     /// Write the reference and Table 3.2 bound sections (outline files, table, drawing).
@@ -110,6 +117,7 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
         Command::RailProfiles(args) => args.run(),
         Command::Modal(args) => args.run(),
         Command::PerforatedModal(args) => args.run(),
+        Command::PerforatedNoise(args) => args.run(),
         Command::Fatigue(args) => args.run(),
         Command::Noise(args) => args.run(),
         Command::DefaultModalConfig => {

@@ -28,9 +28,9 @@ pub struct PerforatedModalConfig {
     pub material: Option<Material>,
 }
 
-/// Arguments of `perforated-modal`.
+/// The design on the command line: a perforation scheme on a base wheel.
 #[derive(clap::Args, Debug)]
-pub struct PerforatedModalArgs {
+pub struct PerforatedDesignArgs {
     /// The perforation scheme, `N:X:R` per layer joined by `+` (hole count, hole-centre
     /// radius and hole radius in m), or `none`.
     #[arg(long, default_value = "none")]
@@ -49,6 +49,13 @@ pub struct PerforatedModalArgs {
     /// and the rim fillet starts (holes keep the ligament from both).
     #[arg(long, requires = "outline", value_name = "INNER:OUTER")]
     web_band: Option<String>,
+}
+
+/// Arguments of `perforated-modal`.
+#[derive(clap::Args, Debug)]
+pub struct PerforatedModalArgs {
+    #[command(flatten)]
+    design: PerforatedDesignArgs,
     /// Options file: `[modal]` (mesh sizes, ligament, max_frequency, cyclic_symmetry)
     /// and `[material]`.
     #[arg(long)]
@@ -66,21 +73,8 @@ pub struct PerforatedModalArgs {
 
 impl PerforatedModalArgs {
     pub fn run(self) -> Result<ExitCode> {
-        let scheme = PerforationScheme::parse(&self.scheme)
-            .map_err(|e| ConfigError::Field(FieldError::new("--scheme", e)))?;
-        let config = match &self.config {
-            Some(path) => {
-                let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-                    path: path.display().to_string(),
-                    source,
-                })?;
-                toml::from_str::<PerforatedModalConfig>(&text).map_err(|e| ConfigError::Parse {
-                    path: path.display().to_string(),
-                    message: e.to_string(),
-                })?
-            }
-            None => PerforatedModalConfig::default(),
-        };
+        let scheme = self.design.scheme()?;
+        let config: PerforatedModalConfig = read_options(self.config.as_deref())?;
         config
             .modal
             .validate()
@@ -103,14 +97,10 @@ impl PerforatedModalArgs {
         material
             .validate()
             .map_err(|e| ConfigError::Field(e.within("material")))?;
-        let base = self.base()?;
-        let modes = match PerforatedModes::compute(&base, &scheme, &material, &config.modal) {
-            Ok(modes) => modes,
-            Err(quietwheel_core::perforated::PerforatedError::Scheme(reason)) => {
-                eprintln!("infeasible design: {reason}");
-                return Ok(ExitCode::from(3));
-            }
-            Err(e) => return Err(e.into()),
+        let base = self.design.base()?;
+        let Some(modes) = solve_or_report_infeasible(&base, &scheme, &material, &config.modal)?
+        else {
+            return Ok(ExitCode::from(3));
         };
         std::fs::create_dir_all(&self.out)
             .with_context(|| format!("creating {}", self.out.display()))?;
@@ -132,9 +122,49 @@ impl PerforatedModalArgs {
     }
 }
 
-impl PerforatedModalArgs {
+/// An options file of a perforated-wheel command (the defaults when none is given).
+pub fn read_options<T: Default + serde::de::DeserializeOwned>(
+    path: Option<&Path>,
+) -> Result<T, ConfigError> {
+    let Some(path) = path else {
+        return Ok(T::default());
+    };
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    toml::from_str::<T>(&text).map_err(|e| ConfigError::Parse {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// The modes of a design, or `None` after printing why the design is infeasible.
+pub fn solve_or_report_infeasible(
+    base: &BaseWheel,
+    scheme: &PerforationScheme,
+    material: &Material,
+    options: &PerforatedModalOptions,
+) -> Result<Option<PerforatedModes>> {
+    match PerforatedModes::compute(base, scheme, material, options) {
+        Ok(modes) => Ok(Some(modes)),
+        Err(quietwheel_core::perforated::PerforatedError::Scheme(reason)) => {
+            eprintln!("infeasible design: {reason}");
+            Ok(None)
+        }
+        Err(e) => Err(e.into()),
+    }
+}
+
+impl PerforatedDesignArgs {
+    /// The perforation scheme.
+    pub fn scheme(&self) -> Result<PerforationScheme, ConfigError> {
+        PerforationScheme::parse(&self.scheme)
+            .map_err(|e| ConfigError::Field(FieldError::new("--scheme", e)))
+    }
+
     /// The base wheel: a user outline with its web band, or one of the two templates.
-    fn base(&self) -> Result<BaseWheel, ConfigError> {
+    pub fn base(&self) -> Result<BaseWheel, ConfigError> {
         let (Some(outline), Some(landmarks), Some(band)) =
             (&self.outline, &self.landmarks, &self.web_band)
         else {

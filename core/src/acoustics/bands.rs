@@ -3,6 +3,22 @@
 //! the analytic expression of IEC 61672-1 Annex E (Eq. E.6), which reproduces the
 //! standard's tabulated values within 0.1 dB at these centres (`core/data/a_weighting_iec61672.csv`).
 
+use crate::field::FieldError;
+
+/// Checks a range of bands for a level sum: `1 <= first <= last <= 50`; the error names
+/// `last_band`.
+pub fn check_band_range(first: i32, last: i32) -> Result<(), FieldError> {
+    if !(1..=50).contains(&first) || last < first || last > 50 {
+        return Err(FieldError::new(
+            "last_band",
+            format!(
+                "need 1 <= first_band <= last_band <= 50, got first_band = {first}, last_band = {last}"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Exact centre frequency of band `n` [Hz].
 pub fn band_centre(n: i32) -> f64 {
     10f64.powf(f64::from(n) / 10.0)

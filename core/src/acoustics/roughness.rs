@@ -151,10 +151,26 @@ pub fn line_mean_squares(
     speed: f64,
     frequencies_hz: &[f64],
 ) -> Vec<f64> {
+    spread_over_lines(
+        |band| combined_level(wheel, rail, band),
+        speed,
+        frequencies_hz,
+        1.0,
+    )
+}
+
+/// As [`line_mean_squares`] for any level per wavelength band [dB re 1 um] and lines of
+/// width `line_width` [Hz].
+pub fn spread_over_lines(
+    level: impl Fn(i32) -> f64,
+    speed: f64,
+    frequencies_hz: &[f64],
+    line_width: f64,
+) -> Vec<f64> {
     frequencies_hz
         .iter()
         .map(|&f| {
-            let (lo, hi) = (f - 0.5, f + 0.5);
+            let (lo, hi) = (f - 0.5 * line_width, f + 0.5 * line_width);
             // Wavelength bands overlapping the line: f = V / lambda = V 10^(j/10).
             let first = (10.0 * (lo.max(1e-9) / speed).log10() - 0.5).floor() as i32;
             let last = (10.0 * (hi / speed).log10() + 0.5).ceil() as i32;
@@ -163,7 +179,7 @@ pub fn line_mean_squares(
                     let band_lo = speed * 10f64.powf((f64::from(j) - 0.5) / 10.0);
                     let band_hi = speed * 10f64.powf((f64::from(j) + 0.5) / 10.0);
                     let overlap = (hi.min(band_hi) - lo.max(band_lo)).max(0.0);
-                    let mean_square = 1e-12 * 10f64.powf(combined_level(wheel, rail, j) / 10.0);
+                    let mean_square = 1e-12 * 10f64.powf(level(j) / 10.0);
                     mean_square * overlap / (band_hi - band_lo)
                 })
                 .sum()

@@ -12,7 +12,7 @@
 //! only. The rail's sound power (2.6.2) is not computed here.
 
 use super::track_noise::TrackRadiation;
-use crate::acoustics::bands::{a_weighting, band_centre, band_of};
+use crate::acoustics::bands::{a_weighting, band_centre, band_of, check_band_range};
 use crate::acoustics::roughness::{
     RoughnessSpectrum, contact_filter, line_mean_squares, remington_filter,
 };
@@ -20,6 +20,7 @@ use crate::contact::{ContactRadii, HertzContact};
 use crate::fe::material::Material;
 use crate::field::FieldError;
 use crate::track::TrackTable;
+use crate::track::table::RailReceptance;
 use crate::wheel::modal::Mode;
 use crate::wheel::section::WheelSection;
 use num_complex::Complex64;
@@ -107,18 +108,7 @@ impl RollingConfig {
                 format!("must be > 0, got {beta}"),
             ));
         }
-        if !(1..=50).contains(&self.first_band)
-            || self.last_band < self.first_band
-            || self.last_band > 50
-        {
-            return Err(FieldError::new(
-                "last_band",
-                format!(
-                    "need 1 <= first_band <= last_band <= 50, got first_band = {}, last_band = {}",
-                    self.first_band, self.last_band
-                ),
-            ));
-        }
+        check_band_range(self.first_band, self.last_band)?;
         Ok(())
     }
 }
@@ -239,6 +229,67 @@ impl ContactReceptance {
     }
 }
 
+impl ContactReceptance {
+    /// The contact of a wheel of rolling radius `wheel_radius` on a rail head of
+    /// transverse radius `rail_transverse_radius` under `config`'s load and speed.
+    pub fn of_wheel(
+        config: &RollingConfig,
+        wheel_radius: f64,
+        rail_transverse_radius: f64,
+        youngs_modulus: f64,
+        poisson_ratio: f64,
+    ) -> Self {
+        let radii = ContactRadii {
+            wheel_rolling: wheel_radius,
+            wheel_transverse: config.wheel_transverse_radius,
+            rail_longitudinal: f64::INFINITY,
+            rail_transverse: rail_transverse_radius,
+        };
+        let hertz = HertzContact::new(&radii, youngs_modulus, poisson_ratio, config.wheel_load);
+        Self::new(hertz, youngs_modulus, poisson_ratio, config.speed_kmh / 3.6)
+    }
+}
+
+/// The vertical (radial) and lateral (axial) wheel point receptance at `omega` of modes
+/// with unit modal mass (Eq. 2.6).
+pub fn wheel_point_receptance(modes: &[Mode], omega: f64) -> [[Complex64; 2]; 2] {
+    let mut hw = [[Complex64::new(0.0, 0.0); 2]; 2];
+    for m in modes {
+        let wm = 2.0 * PI * m.frequency_hz;
+        let factor =
+            Complex64::new(wm * wm - omega * omega, 2.0 * m.damping_ratio * wm * omega).inv();
+        let psi = [m.contact.radial, m.contact.axial];
+        for j in 0..2 {
+            for k in 0..2 {
+                hw[j][k] += factor * (psi[j] * psi[k]);
+            }
+        }
+    }
+    hw
+}
+
+/// The vertical and lateral contact forces per unit vertical roughness, `F = H_sys^-1 (r,
+/// 0)` (Eq. 2.11-2.12), for the wheel point receptance `hw`, the rail's and the contact's.
+pub fn unit_roughness_force(
+    hw: [[Complex64; 2]; 2],
+    rail: &RailReceptance,
+    contact: &ContactReceptance,
+    omega: f64,
+) -> [Complex64; 2] {
+    let hsys = [
+        [
+            hw[0][0] + rail.vertical + contact.vertical(),
+            hw[0][1] + rail.cross,
+        ],
+        [
+            hw[1][0] + rail.cross,
+            hw[1][1] + rail.lateral + contact.lateral(omega),
+        ],
+    ];
+    let det = hsys[0][0] * hsys[1][1] - hsys[0][1] * hsys[1][0];
+    [hsys[1][1] / det, -hsys[1][0] / det]
+}
+
 /// Axial radiation efficiency of a mode with `n` nodal diameters (Eq. 2.95-2.97).
 pub fn axial_efficiency(n: u32, f: f64, wheel_radius: f64, sound_speed: f64) -> f64 {
     let nf = f64::from(n);
@@ -345,19 +396,13 @@ pub struct WheelNoise {
 pub fn wheel_noise(setup: &RollingSetup, section: &WheelSection, modes: &[Mode]) -> WheelNoise {
     let c = &setup.config;
     let speed = c.speed_kmh / 3.6;
-    let radii = ContactRadii {
-        wheel_rolling: section.wheel_radius,
-        wheel_transverse: c.wheel_transverse_radius,
-        rail_longitudinal: f64::INFINITY,
-        rail_transverse: setup.rail_transverse_radius,
-    };
-    let hertz = HertzContact::new(
-        &radii,
+    let contact = ContactReceptance::of_wheel(
+        c,
+        section.wheel_radius,
+        setup.rail_transverse_radius,
         setup.youngs_modulus,
         setup.poisson_ratio,
-        c.wheel_load,
     );
-    let contact = ContactReceptance::new(hertz, setup.youngs_modulus, setup.poisson_ratio, speed);
     // Surfaces (Eq. 2.93, 2.103, 2.104).
     let r = &section.ring_radii;
     let ring_areas: Vec<f64> = (0..6)
@@ -387,29 +432,8 @@ pub fn wheel_noise(setup: &RollingSetup, section: &WheelSection, modes: &[Mode])
                 Complex64::new(wm * wm - omega * omega, 2.0 * m.damping_ratio * wm * omega).inv()
             })
             .collect();
-        let mut hw = [[Complex64::new(0.0, 0.0); 2]; 2];
-        for (m, factor) in modes.iter().zip(&factors) {
-            let psi = [m.contact.radial, m.contact.axial];
-            for j in 0..2 {
-                for k in 0..2 {
-                    hw[j][k] += factor * (psi[j] * psi[k]);
-                }
-            }
-        }
-        let rail = setup.track.receptance[line];
-        let hsys = [
-            [
-                hw[0][0] + rail.vertical + contact.vertical(),
-                hw[0][1] + rail.cross,
-            ],
-            [
-                hw[1][0] + rail.cross,
-                hw[1][1] + rail.lateral + contact.lateral(omega),
-            ],
-        ];
-        // F = H_sys^-1 (r, 0) per unit roughness (Eq. 2.11).
-        let det = hsys[0][0] * hsys[1][1] - hsys[0][1] * hsys[1][0];
-        let unit_force = [hsys[1][1] / det, -hsys[1][0] / det];
+        let hw = wheel_point_receptance(modes, omega);
+        let unit_force = unit_roughness_force(hw, &setup.track.receptance[line], &contact, omega);
         let k = omega / speed;
         let filter = match c.contact_filter {
             ContactFilter::Simplified => contact_filter(k, contact.a),

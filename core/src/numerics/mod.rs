@@ -2,6 +2,7 @@
 
 pub mod block_lanczos;
 pub mod lanczos;
+pub mod oscillator;
 pub mod quadrature;
 pub mod sparse;
 

@@ -1,13 +1,15 @@
 //! The perforated wheel of the thesis's first methodology (3.3.1, 3.5.1, 4.3): a base
 //! wheel ([`base`]) with a perforation scheme ([`scheme`]), its three-dimensional mesh of
 //! quadratic wedges ([`mesh`]), the modal analysis by cyclic symmetry ([`modal`]) and the
-//! identification of its modes ([`identify`]). [`PerforatedModes`] runs them in turn.
+//! identification of its modes ([`identify`]), and its radiating surface and contact
+//! point ([`surface`]). [`PerforatedModes`] runs them in turn.
 
 pub mod base;
 pub mod identify;
 pub mod mesh;
 pub mod modal;
 pub mod scheme;
+pub mod surface;
 
 use crate::fe::material::Material;
 use crate::field::FieldError;
@@ -152,31 +154,58 @@ impl PerforatedModes {
         let solved = Instant::now();
         let solution = cyclic_modes(&sector, material, options.max_frequency)?;
         let solve_time = solved.elapsed();
+        let mut modes = Self::identified(base, sector, solution);
+        modes.mesh_time = mesh_time;
+        modes.solve_time = solve_time;
+        Ok(modes)
+    }
+
+    /// The modes of a solved sector (or whole wheel) of `base`, identified.
+    pub fn identified(base: &BaseWheel, sector: SectorMesh, solution: CyclicSolution) -> Self {
         let face = flange_face_line(&sector, base);
-        let mut modes = Vec::new();
-        for h in &solution.harmonics {
-            for (i, &value) in h.eigenvalues.iter().enumerate() {
+        let modes = mode_order(&solution)
+            .into_iter()
+            .map(|(k, i)| {
+                let h = &solution.harmonics[k];
                 let identity = identify(&sector, h, i, &face);
-                modes.push(PerforatedMode {
-                    frequency_hz: value.max(0.0).sqrt() / TAU,
+                PerforatedMode {
+                    frequency_hz: frequency_hz(h.eigenvalues[i]),
                     sector_harmonic: h.harmonic,
                     harmonic: identity.harmonic,
                     purity: identity.purity,
                     class: identity.class,
                     nodal_circles: identity.nodal_circles,
                     pair: h.complex,
-                });
-            }
-        }
-        modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
-        Ok(Self {
+                }
+            })
+            .collect();
+        Self {
             sector,
             solution,
             modes,
-            mesh_time,
-            solve_time,
-        })
+            mesh_time: Duration::ZERO,
+            solve_time: Duration::ZERO,
+        }
     }
+}
+
+/// Natural frequency [Hz] of an eigenvalue omega^2.
+fn frequency_hz(eigenvalue: f64) -> f64 {
+    eigenvalue.max(0.0).sqrt() / TAU
+}
+
+/// The modes of a cyclic solution in ascending frequency, each as (index into
+/// `harmonics`, index of its eigenvalue): the order of [`PerforatedModes::modes`].
+pub fn mode_order(solution: &CyclicSolution) -> Vec<(usize, usize)> {
+    let mut order: Vec<(usize, usize)> = solution
+        .harmonics
+        .iter()
+        .enumerate()
+        .flat_map(|(k, h)| (0..h.eigenvalues.len()).map(move |i| (k, i)))
+        .collect();
+    let frequency = |&(k, i): &(usize, usize)| frequency_hz(solution.harmonics[k].eigenvalues[i]);
+    order.sort_by(|a, b| frequency(a).total_cmp(&frequency(b)));
+    order
 }
 
 /// The sector count for a scheme: its symmetry order, reduced to a divisor whose sector
@@ -193,4 +222,4 @@ pub fn usable_sectors(scheme: &PerforationScheme, options: &SolidMeshOptions) ->
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

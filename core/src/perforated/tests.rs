@@ -140,7 +140,7 @@ fn nodal_circles_and_classes_match_the_axisymmetric_identification() {
 }
 
 /// A coarse mesh and a low limit: the structural checks below need no converged modes.
-fn coarse_options(max_frequency: f64, cyclic_symmetry: bool) -> PerforatedModalOptions {
+pub(crate) fn coarse_options(max_frequency: f64, cyclic_symmetry: bool) -> PerforatedModalOptions {
     PerforatedModalOptions {
         mesh: SolidMeshOptions {
             section_element_size: 0.03,

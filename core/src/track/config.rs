@@ -80,9 +80,10 @@ pub struct SleeperGeometry {
     pub width: f64,
 }
 
-/// A whole track configuration.
+/// A whole track configuration; a table that gives some fields takes the others from the
+/// default (the thesis's Table 4.2 track).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct TrackConfig {
     pub rail: RailConfig,
     pub foundation: FoundationConfig,

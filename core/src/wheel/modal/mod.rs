@@ -71,6 +71,23 @@ impl Default for ModalDamping {
 }
 
 impl ModalDamping {
+    /// Every ratio in [0, 1); the error names the field.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        for (field, value) in [
+            ("zero_diameters", self.zero_diameters),
+            ("one_diameter", self.one_diameter),
+            ("more_diameters", self.more_diameters),
+        ] {
+            if !(value.is_finite() && (0.0..1.0).contains(&value)) {
+                return Err(FieldError::new(
+                    field,
+                    format!("must be a damping ratio in [0, 1), got {value}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     pub fn ratio(&self, harmonic: u32) -> f64 {
         match harmonic {
             0 => self.zero_diameters,
@@ -156,18 +173,7 @@ impl ModalOptions {
             }
             _ => {}
         }
-        for (field, value) in [
-            ("zero_diameters", self.damping.zero_diameters),
-            ("one_diameter", self.damping.one_diameter),
-            ("more_diameters", self.damping.more_diameters),
-        ] {
-            if !(value.is_finite() && (0.0..1.0).contains(&value)) {
-                return Err(FieldError::new(
-                    format!("damping.{field}"),
-                    format!("must be a damping ratio in [0, 1), got {value}"),
-                ));
-            }
-        }
+        self.damping.validate().map_err(|e| e.within("damping"))?;
         if !(self.nodal_tolerance.is_finite() && (0.0..1.0).contains(&self.nodal_tolerance)) {
             return Err(FieldError::new(
                 "nodal_tolerance",

@@ -1,0 +1,425 @@
+//! The perforation-scheme problem of the genetic algorithm (thesis 3.3.1, Table 3.1, 4.3):
+//! genome `n_layer` + (N_l, X_l, R_l) per layer -> scheme (infeasible with its reason when
+//! holes touch each other or come closer than the ligament to the fillets: the death
+//! penalty) -> the 3D modal analysis by cyclic symmetry (`crate::perforated`) -> the
+//! time-domain response to the study's fixed contact force and the sound power with
+//! radiation efficiency 1 (`crate::acoustics::perforated_noise`) -> the objectives, all
+//! recorded for every feasible design:
+//!
+//! * `law_dba`: L_A,W (Eq. 3.21) of the A-weighted bands 17-37;
+//! * `mass_kg`: the perforated wheel's mass;
+//! * `modes`: the number of modes below 6 kHz (N_m of 3.3.1, a pair counted twice).
+//!
+//! and as diagnostics the band levels (`swl_a_<band>`) and the three modes with the
+//! largest shares (`mode<k>_hz`, `mode<k>_harmonic`, `mode<k>_share`, as Tables 4.4, 4.6).
+//!
+//! The genes, in this order: `n_layer` (integer, 1 to at most 3), then per layer l = 1..
+//! the hole count `N_l` (integer), the hole-centre position `X_l` and the hole radius `R_l`
+//! [m], each active when `n_layer >= l`. Table 3.1 gives each layer's X band by the number
+//! of layers (`crate::perforated::scheme::centre_radius_bounds`); so that one genome spans
+//! every layer count, `X_l` is the position within its band, 0 at the inner end and 1 at
+//! the outer: `X = X_min + X_l (X_max - X_min)`.
+//!
+//! The contact force is built once per evaluator (once per worker and config) and cached per
+//! process by its inputs, so every worker of a run applies the same signal.
+
+use crate::acoustics::contact_force::{ContactForce, ContactForceConfig, contact_force};
+use crate::acoustics::perforated_noise::{PerforatedNoiseOptions, perforated_noise};
+use crate::evaluation::{Evaluator, Objectives, Outcome};
+use crate::fe::material::Material;
+use crate::field::FieldError;
+use crate::genome::GenomeSchema;
+use crate::perforated::base::{BaseWeb, BaseWheel};
+use crate::perforated::scheme::{
+    HOLE_COUNT_BOUNDS, LAYER_BOUNDS, PerforationScheme, centre_radius_bounds,
+};
+use crate::perforated::{PerforatedError, PerforatedModalOptions, PerforatedModes};
+use crate::track::table::ProcessCache;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// Parameters of the perforation problem (all optional in a run config).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PerforatedProblemConfig {
+    /// The base wheel: `straight` or `curved` web (docs/perforated-wheel.md).
+    pub web: BaseWeb,
+    pub modal: PerforatedModalOptions,
+    pub force: ContactForceConfig,
+    pub noise: PerforatedNoiseOptions,
+    pub material: Option<Material>,
+}
+
+impl Default for PerforatedProblemConfig {
+    fn default() -> Self {
+        Self {
+            web: BaseWeb::Straight,
+            modal: PerforatedModalOptions::default(),
+            force: ContactForceConfig::default(),
+            noise: PerforatedNoiseOptions::default(),
+            material: None,
+        }
+    }
+}
+
+impl PerforatedProblemConfig {
+    /// Checks every table; errors name the field within the problem's table.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        self.modal.validate().map_err(|e| e.within("modal"))?;
+        self.force.validate().map_err(|e| e.within("force"))?;
+        self.noise.validate().map_err(|e| e.within("noise"))?;
+        if let Some(m) = &self.material {
+            m.validate().map_err(|e| e.within("material"))?;
+        }
+        Ok(())
+    }
+}
+
+/// Checks that `genes` are the layout this problem decodes (see the module documentation);
+/// errors name the gene as `genes[i].field`.
+pub fn check_genes(genes: &GenomeSchema) -> Result<(), FieldError> {
+    let gene = |i: usize, field: &str, message: String| {
+        FieldError::new(format!("genes[{i}].{field}"), message)
+    };
+    let Some(count) = genes.genes.first() else {
+        return Err(FieldError::new(
+            "genes",
+            "perforated_wheel needs n_layer and three genes per layer",
+        ));
+    };
+    let most = count.upper.round() as usize;
+    if !count.integer
+        || count.active_when.is_some()
+        || count.lower < LAYER_BOUNDS.0 as f64
+        || count.upper > LAYER_BOUNDS.1 as f64
+    {
+        return Err(gene(
+            0,
+            "upper",
+            format!(
+                "the first gene is n_layer: an integer gene within {}..={}, always active",
+                LAYER_BOUNDS.0, LAYER_BOUNDS.1
+            ),
+        ));
+    }
+    if genes.len() != 1 + 3 * most {
+        return Err(FieldError::new(
+            "genes",
+            format!(
+                "perforated_wheel with n_layer up to {most} takes {} genes (n_layer, then N, X, R per layer), got {}",
+                1 + 3 * most,
+                genes.len()
+            ),
+        ));
+    }
+    for l in 0..most {
+        for (k, (what, integer, lower, upper)) in [
+            (
+                "N (hole count)",
+                true,
+                f64::from(HOLE_COUNT_BOUNDS.0),
+                f64::from(HOLE_COUNT_BOUNDS.1),
+            ),
+            ("X (position in the layer's band)", false, 0.0, 1.0),
+            ("R (hole radius, m)", false, 0.0, 0.2),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let i = 1 + 3 * l + k;
+            let g = &genes.genes[i];
+            if g.integer != integer || g.lower < lower || g.upper > upper {
+                return Err(gene(
+                    i,
+                    "upper",
+                    format!(
+                        "gene {i} is layer {}'s {what}: {}within {lower}..={upper}",
+                        l + 1,
+                        if integer { "an integer gene " } else { "" }
+                    ),
+                ));
+            }
+            let active = g
+                .active_when
+                .as_ref()
+                .is_some_and(|a| a.gene == count.name && a.at_least == (l + 1) as f64);
+            if !active && (l > 0 || g.active_when.is_some()) {
+                return Err(gene(
+                    i,
+                    "active_when",
+                    format!(
+                        "layer {}'s genes are active when {} >= {}",
+                        l + 1,
+                        count.name,
+                        l + 1
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The scheme of a genome (default phases), or why it has none.
+pub fn decode(genome: &[f64]) -> Result<PerforationScheme, String> {
+    let Some(&count) = genome.first() else {
+        return Err("an empty genome".into());
+    };
+    let layers = count.round() as usize;
+    if !(LAYER_BOUNDS.0..=LAYER_BOUNDS.1).contains(&layers) || genome.len() < 1 + 3 * layers {
+        return Err(format!("n_layer = {count} with {} genes", genome.len()));
+    }
+    let values: Vec<(u32, f64, f64)> = (0..layers)
+        .map(|l| {
+            let (lo, hi) = centre_radius_bounds(layers, l).expect("a layer within the bounds");
+            let g = &genome[1 + 3 * l..4 + 3 * l];
+            (g[0].round() as u32, lo + g[1] * (hi - lo), g[2])
+        })
+        .collect();
+    Ok(PerforationScheme::with_default_phases(&values))
+}
+
+/// The objectives of a feasible perforated design.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PerforatedObjectives {
+    pub law_dba: f64,
+    pub mass_kg: f64,
+    pub modes: f64,
+}
+
+impl Objectives for PerforatedObjectives {
+    fn named(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("law_dba", self.law_dba),
+            ("mass_kg", self.mass_kg),
+            ("modes", self.modes),
+        ]
+    }
+}
+
+/// Forces kept per process (one per study config; 0.5 MB each at the defaults).
+static FORCES: ProcessCache<ContactForce> = ProcessCache::new(4);
+
+/// Evaluates perforation genomes.
+pub struct PerforatedWheelEvaluator {
+    config: PerforatedProblemConfig,
+    base: BaseWheel,
+    material: Material,
+    force: Arc<ContactForce>,
+}
+
+impl PerforatedWheelEvaluator {
+    /// Builds the base wheel and the contact force; errors name the field within the
+    /// problem's table.
+    pub fn new(config: PerforatedProblemConfig) -> Result<Self, FieldError> {
+        config.validate()?;
+        let material = config.material.unwrap_or_else(Material::steel);
+        let base =
+            BaseWheel::template(config.web).map_err(|e| FieldError::new("web", e.to_string()))?;
+        let force = FORCES
+            .get_or_compute(
+                format!("{:?}|{:?}|{material:?}", config.force, config.web),
+                || contact_force(&config.force, &base.section, &material),
+            )
+            .map_err(|e| FieldError::new("force", e.to_string()))?;
+        Ok(Self {
+            config,
+            base,
+            material,
+            force,
+        })
+    }
+
+    /// The force every design is driven with.
+    pub fn force(&self) -> &ContactForce {
+        &self.force
+    }
+}
+
+impl Evaluator for PerforatedWheelEvaluator {
+    fn evaluate(&self, genome: &[f64]) -> Outcome {
+        let scheme = match decode(genome) {
+            Ok(scheme) => scheme,
+            Err(message) => return Outcome::error(message),
+        };
+        let modes =
+            match PerforatedModes::compute(&self.base, &scheme, &self.material, &self.config.modal)
+            {
+                Ok(modes) => modes,
+                Err(PerforatedError::Scheme(reason)) => {
+                    // No graded margin for geometry: -1 marks "not a wheel".
+                    return Outcome::Infeasible {
+                        reason: reason.to_string(),
+                        margin: -1.0,
+                        diagnostics: Vec::new(),
+                    };
+                }
+                Err(e) => return Outcome::error(format!("modal analysis: {e}")),
+            };
+        let noise = match perforated_noise(&modes, &self.base, &self.force, &self.config.noise) {
+            Ok(noise) if noise.law.is_finite() => noise,
+            Ok(noise) => {
+                return Outcome::error(format!(
+                    "the wheel's sound power is not finite ({})",
+                    noise.law
+                ));
+            }
+            Err(e) => return Outcome::error(format!("sound power: {e}")),
+        };
+        let volume = modes.sector.mesh.volume() * f64::from(modes.sector.sectors);
+        let count: usize = modes.modes.iter().map(|m| if m.pair { 2 } else { 1 }).sum();
+        let objectives = PerforatedObjectives {
+            law_dba: noise.law,
+            mass_kg: volume * self.material.density,
+            modes: count as f64,
+        };
+        let mut diagnostics: Vec<(String, f64)> = noise
+            .bands
+            .iter()
+            .zip(&noise.swl_a)
+            .map(|(b, l)| (format!("swl_a_{b}"), *l))
+            .collect();
+        let mut ranked: Vec<(usize, f64)> = noise.mode_shares.iter().copied().enumerate().collect();
+        ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
+        for (k, &(i, share)) in ranked.iter().take(3).enumerate() {
+            let mode = &modes.modes[i];
+            diagnostics.push((format!("mode{}_hz", k + 1), mode.frequency_hz));
+            diagnostics.push((format!("mode{}_harmonic", k + 1), f64::from(mode.harmonic)));
+            diagnostics.push((format!("mode{}_share", k + 1), share));
+        }
+        diagnostics.push(("sectors".into(), f64::from(modes.sector.sectors)));
+        objectives.feasible(diagnostics)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::acoustics::contact_force::tests::quick_config;
+    use crate::genome::{Activation, GeneSpec};
+    use crate::perforated::tests::coarse_options;
+
+    /// The genes of the study configs, up to `layers` layers.
+    fn genes(layers: usize) -> GenomeSchema {
+        let gene = |name: String, lower: f64, upper: f64, integer: bool, layer: usize| GeneSpec {
+            name,
+            lower,
+            upper,
+            integer,
+            active_when: (layer > 1).then(|| Activation {
+                gene: "n_layer".into(),
+                at_least: layer as f64,
+            }),
+        };
+        let mut genes = vec![gene("n_layer".into(), 1.0, layers as f64, true, 0)];
+        for l in 1..=layers {
+            genes.push(gene(format!("N{l}"), 2.0, 16.0, true, l));
+            genes.push(gene(format!("X{l}"), 0.0, 1.0, false, l));
+            genes.push(gene(format!("R{l}"), 0.02, 0.045, false, l));
+        }
+        GenomeSchema { genes }
+    }
+
+    #[test]
+    fn genomes_decode_into_table_3_1_bands_and_bad_layouts_are_named() {
+        let one = decode(&[1.0, 6.0, 0.3, 0.03, 9.0, 0.5, 0.04]).unwrap();
+        assert_eq!(one.layers.len(), 1);
+        assert!((one.layers[0].centre_radius - 0.26).abs() < 1e-12);
+        let two = decode(&[2.0, 8.0, 0.0, 0.03, 14.0, 1.0, 0.034]).unwrap();
+        assert_eq!(two.layers[0].centre_radius, 0.2);
+        assert_eq!(two.layers[1].centre_radius, 0.4);
+        assert_eq!(two.layers[1].count, 14);
+        let three = decode(&[3.0, 4.0, 0.5, 0.02, 4.0, 0.5, 0.02, 4.0, 0.5, 0.02]).unwrap();
+        assert!((three.layers[1].centre_radius - 0.3005).abs() < 1e-12);
+        assert!(decode(&[4.0, 6.0, 0.3, 0.03]).is_err());
+        assert!(decode(&[2.0, 6.0, 0.3, 0.03]).is_err());
+        for layers in 1..=3 {
+            assert!(check_genes(&genes(layers)).is_ok());
+        }
+        let mut wrong = genes(2);
+        wrong.genes.pop();
+        assert_eq!(check_genes(&wrong).unwrap_err().field, "genes");
+        let mut wrong = genes(2);
+        wrong.genes[5].active_when = None;
+        assert_eq!(
+            check_genes(&wrong).unwrap_err().field,
+            "genes[5].active_when"
+        );
+        let mut wrong = genes(1);
+        wrong.genes[2].upper = 1.5;
+        assert_eq!(check_genes(&wrong).unwrap_err().field, "genes[2].upper");
+    }
+
+    #[test]
+    fn a_design_is_evaluated_and_touching_holes_are_infeasible() {
+        let config = PerforatedProblemConfig {
+            modal: coarse_options(1500.0, true),
+            force: quick_config(),
+            noise: PerforatedNoiseOptions {
+                last_band: 36,
+                ..PerforatedNoiseOptions::default()
+            },
+            ..PerforatedProblemConfig::default()
+        };
+        let evaluator = PerforatedWheelEvaluator::new(config.clone()).unwrap();
+        let unperforated_mass = {
+            let base = BaseWheel::template(BaseWeb::Straight).unwrap();
+            let mesh = crate::perforated::mesh::sector_mesh(
+                &base,
+                &PerforationScheme::none(),
+                8,
+                &config.modal.mesh,
+            )
+            .unwrap();
+            8.0 * mesh.mesh.volume() * 7850.0
+        };
+        let Outcome::Feasible {
+            objectives,
+            diagnostics,
+        } = evaluator.evaluate(&[1.0, 6.0, 0.3, 0.03])
+        else {
+            panic!("a feasible design");
+        };
+        let [law, mass, modes] = objectives[..] else {
+            panic!("three objectives");
+        };
+        assert!(law.is_finite() && law > 60.0, "{law}");
+        // Six holes of 30 mm through a web of about 26 mm: about 3.4 kg less.
+        let removed = unperforated_mass - mass;
+        assert!((2.5..4.5).contains(&removed), "{removed} kg");
+        assert!(modes >= 8.0);
+        let value = |name: &str| diagnostics.iter().find(|(n, _)| n == name).unwrap().1;
+        assert_eq!(value("sectors"), 6.0);
+        assert!(value("mode1_share") >= value("mode2_share"));
+        assert_eq!(
+            diagnostics
+                .iter()
+                .filter(|(n, _)| n.starts_with("swl_a_"))
+                .count(),
+            20
+        );
+        // Deterministic: the same genome, the same outcome.
+        assert_eq!(
+            evaluator.evaluate(&[1.0, 6.0, 0.3, 0.03]),
+            Outcome::Feasible {
+                objectives: objectives.clone(),
+                diagnostics: diagnostics.clone()
+            }
+        );
+        // Sixteen holes of 45 mm on a 0.2 m circle touch: the death penalty with a reason.
+        match evaluator.evaluate(&[1.0, 16.0, 0.0, 0.045]) {
+            Outcome::Infeasible { reason, margin, .. } => {
+                assert!(
+                    reason.contains("ligament") || reason.contains("fillet"),
+                    "{reason}"
+                );
+                assert_eq!(margin, -1.0);
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(evaluator.evaluate(&[7.0]), Outcome::Error { .. }));
+        // A second evaluator of the same config shares the force.
+        let again = PerforatedWheelEvaluator::new(config).unwrap();
+        assert!(std::ptr::eq(again.force(), evaluator.force()));
+    }
+}
