@@ -257,6 +257,55 @@ fn noise_command_writes_the_wheel_levels() {
 }
 
 #[test]
+fn a_surface_over_genes_with_an_inactive_block_is_reported() {
+    // x2 is inactive at the centre (layers = 1): the store leaves it blank, and the
+    // surface of layers x x1 still finds every design of its grid.
+    let dir = scratch("surfaces-optional");
+    let config = dir.join("optional.toml");
+    std::fs::write(
+        &config,
+        "[run]\nname = \"optional\"\nseed = 3\nobjective = \"rastrigin\"\n\
+         [[genes]]\nname = \"layers\"\nlower = 1\nupper = 3\ninteger = true\n\
+         [[genes]]\nname = \"x1\"\nlower = -5.12\nupper = 5.12\n\
+         [[genes]]\nname = \"x2\"\nlower = -5.12\nupper = 5.12\n\
+         active_when = { gene = \"layers\", at_least = 2 }\n\
+         [problem.constrained_rastrigin]\nmin_sum = -100.0\ncost_ms = 0\n",
+    )
+    .unwrap();
+    let run_dir = dir.join("run");
+    let sweep = |centre: &str| {
+        master(&[
+            "response-surface",
+            config.to_str().unwrap(),
+            "--centre",
+            centre,
+            "--pairs",
+            "layers:x1",
+            "--points",
+            "3",
+            "--run-dir",
+            run_dir.to_str().unwrap(),
+            "--no-multicast",
+            "--local-workers",
+            "1",
+        ])
+    };
+    assert_success(&sweep("1,0.5,1.0"));
+    let path = run_dir.join("surfaces/surface_layers_x1.csv");
+    let surface = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(surface.lines().count(), 1 + 9, "{surface}");
+    // The same sweep again in its directory: the surfaces are written again, from the
+    // store; another sweep there is refused.
+    std::fs::remove_file(&path).unwrap();
+    assert_success(&sweep("1,0.5,1.0"));
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), surface);
+    let other = sweep("1,0.5,2.0");
+    assert!(!other.status.success());
+    let stderr = String::from_utf8_lossy(&other.stderr);
+    assert!(stderr.contains("--run-dir"), "{stderr}");
+}
+
+#[test]
 fn response_surfaces_sweep_every_pair_through_the_workers() {
     let dir = scratch("surfaces");
     let config = dir.join("rastrigin.toml");

@@ -446,8 +446,28 @@ impl ResponseSurfaceArgs {
             &population_file,
         )?;
         sweep.validate()?;
-        quietwheel_master::surface::write_population(&population_file, &sweep, &population)?;
-        let optimisation = Optimisation::create(sweep.clone(), &dir, &run_id)?;
+        // A directory that holds this sweep already continues it (or, finished, only
+        // writes the surfaces again); any other run there is refused.
+        let optimisation = if dir.join(quietwheel_master::store::RUN_META).is_file() {
+            let optimisation = Optimisation::resume(&dir)?;
+            let same_designs = std::fs::read_to_string(&population_file).is_ok_and(|text| {
+                text == quietwheel_master::surface::population_text(&sweep, &population)
+            });
+            if optimisation.config() != &sweep || !same_designs {
+                return Err(ConfigError::Field(FieldError::new(
+                    "--run-dir",
+                    format!(
+                        "{} holds another run than this sweep (a new directory starts a new sweep)",
+                        dir.display()
+                    ),
+                ))
+                .into());
+            }
+            optimisation
+        } else {
+            quietwheel_master::surface::write_population(&population_file, &sweep, &population)?;
+            Optimisation::create(sweep.clone(), &dir, &run_id)?
+        };
         eprintln!(
             "response surfaces: {} designs ({} pairs x {points} x {points}) in {}",
             population.len(),

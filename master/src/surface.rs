@@ -120,6 +120,18 @@ pub fn sweep_config(
 
 /// Writes the population as the initial-population CSV of the sweep.
 pub fn write_population(path: &Path, config: &RunConfig, population: &[Vec<f64>]) -> Result<()> {
+    let text = population_text(config, population);
+    let dir = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .context("population file name")?;
+    write_atomic(dir, name, text.as_bytes())
+}
+
+/// The initial-population CSV of a sweep: a header of gene names, one genome per row.
+pub fn population_text(config: &RunConfig, population: &[Vec<f64>]) -> String {
     let mut text: String = config
         .genes
         .iter()
@@ -132,13 +144,7 @@ pub fn write_population(path: &Path, config: &RunConfig, population: &[Vec<f64>]
         text.push_str(&row.join(","));
         text.push('\n');
     }
-    let dir = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let name = path
-        .file_name()
-        .and_then(|n| n.to_str())
-        .context("population file name")?;
-    write_atomic(dir, name, text.as_bytes())
+    text
 }
 
 /// The minimum of one surface.
@@ -171,20 +177,30 @@ pub fn write_surfaces(
         .iter()
         .map(|g| column(&g.name).context("gene column"))
         .collect::<Result<_>>()?;
-    let key = |genome: &[f64]| genome.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
-    let mut results: HashMap<Vec<u64>, Option<f64>> = HashMap::new();
+    // Designs are keyed by their active genes (the store leaves inactive ones blank).
+    let schema = quietwheel_core::GenomeSchema {
+        genes: config.genes.clone(),
+    };
+    let bits = |genes: Vec<Option<f64>>| -> Vec<Option<u64>> {
+        genes.into_iter().map(|v| v.map(f64::to_bits)).collect()
+    };
+    let key = |genome: &[f64]| bits(schema.canonical(genome));
+    let mut results: HashMap<Vec<Option<u64>>, Option<f64>> = HashMap::new();
     for record in reader.records() {
         let record = record?;
-        let genome: Vec<f64> = genes
+        let genome: Vec<Option<f64>> = genes
             .iter()
-            .map(|&i| record[i].parse::<f64>())
+            .map(|&i| match &record[i] {
+                "" => Ok(None),
+                cell => cell.parse::<f64>().map(Some),
+            })
             .collect::<Result<_, _>>()?;
         let value = if &record[status] == "feasible" {
             Some(record[objective].parse::<f64>()?)
         } else {
             None
         };
-        results.insert(key(&genome), value);
+        results.insert(bits(genome), value);
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let names: Vec<&str> = config.genes.iter().map(|g| g.name.as_str()).collect();
