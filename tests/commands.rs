@@ -438,6 +438,13 @@ fn a_perforation_study_runs_through_the_workers() {
     let law = best["best"]["objective"].as_f64();
     assert!(law.is_some_and(|l| l.is_finite() && l > 60.0), "{best}");
     assert_eq!(best["best"]["objectives"][1][0], "mass_kg");
+    // The report holds the force every design was driven with.
+    for file in ["contact_force.csv", "contact_force_time.svg", "summary.md"] {
+        assert!(
+            run_dir.join("report").join(file).is_file(),
+            "{file} missing"
+        );
+    }
 }
 
 #[test]

@@ -138,7 +138,7 @@ fn dominant_modes(
 }
 
 /// The force as samples (CSV), lines (CSV) and the two charts of Fig. 2.13 (SVG).
-fn write_force(force: &ContactForce, dir: &Path) -> Result<()> {
+pub fn write_force(force: &ContactForce, dir: &Path) -> Result<()> {
     let mut samples = String::from("time_s,force_n\n");
     for (j, f) in force.samples.iter().enumerate() {
         writeln!(samples, "{:.8},{f:.6}", j as f64 / force.sample_rate_hz)?;

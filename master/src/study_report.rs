@@ -3,7 +3,7 @@
 //! LAW-min objective (the correlation study of 4.4.4), and for the
 //! wheel section problem the best design against the reference (cross-sections, band
 //! spectra, natural-frequency distributions, levels, mass) beside the thesis's reported
-//! results.
+//! results; for the perforation problem, the study's contact force.
 
 use crate::config::RunConfig;
 use crate::plot::{LineChart, Series, sections_svg};
@@ -11,6 +11,7 @@ use crate::store::write_atomic;
 use crate::wheel_report::swl_series;
 use anyhow::{Context, Result};
 use quietwheel_core::Problem;
+use quietwheel_core::pipeline::perforated_wheel::PerforatedWheelEvaluator;
 use quietwheel_core::pipeline::wheel_section::WheelSectionEvaluator;
 use quietwheel_core::wheel::WheelGenes;
 use std::fmt::Write;
@@ -248,6 +249,22 @@ pub fn write_run_report(run_dir: &Path) -> Result<()> {
                  CNOSSOS-EU/ISO 3095 roughness (docs/validation.md)."
             );
         }
+    }
+    // The perforation study: the contact force every design was driven with (Fig. 2.13),
+    // from the problem's config (the process cache holds it after an embedded run).
+    if let Problem::PerforatedWheel(problem) = &evaluation.problem {
+        let evaluator = PerforatedWheelEvaluator::new(problem.as_ref().clone())
+            .map_err(|e| e.within("problem.perforated_wheel"))?;
+        crate::perforated_noise_report::write_force(evaluator.force(), &out)?;
+        let _ = writeln!(
+            summary,
+            "\nContact force of the study: {:.1} N rms over {:.2} s, lines every {} Hz \
+             (contact_force.csv, contact_force_lines.csv, contact_force_time.svg, \
+             contact_force_spectrum.svg).",
+            evaluator.force().rms(),
+            evaluator.force().duration(),
+            1.0 / evaluator.force().duration()
+        );
     }
     write_atomic(&out, "summary.md", summary.as_bytes())?;
     Ok(())
