@@ -12,6 +12,7 @@ use crate::perforated_report::{
 };
 use crate::plot::{LineChart, Series};
 use crate::store::write_atomic;
+use crate::wheel_report::band_series;
 use anyhow::{Context, Result};
 use quietwheel_core::acoustics::bands::band_centre;
 use quietwheel_core::acoustics::contact_force::{ContactForce, ContactForceConfig, contact_force};
@@ -99,7 +100,7 @@ impl PerforatedNoiseArgs {
             dir,
             [modal_time, force_time, response_time],
         )?;
-        let dominant = dominant_modes(&modes, &noise, 3);
+        let dominant = noise.dominant_modes(3);
         println!(
             "L_A,W = {:.2} dB(A) ({} sectors, force {:.1} N rms); modes {}; report in {}; modal {:.1} s, force {:.1} s, response and sound power {:.2} s",
             noise.law,
@@ -123,18 +124,6 @@ impl PerforatedNoiseArgs {
         );
         Ok(ExitCode::SUCCESS)
     }
-}
-
-/// The `count` modes with the largest shares, as (index into `modes.modes`, share).
-fn dominant_modes(
-    modes: &PerforatedModes,
-    noise: &PerforatedNoise,
-    count: usize,
-) -> Vec<(usize, f64)> {
-    let mut ranked: Vec<(usize, f64)> = noise.mode_shares.iter().copied().enumerate().collect();
-    ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
-    ranked.truncate(count.min(modes.modes.len()));
-    ranked
 }
 
 /// The force as samples (CSV), lines (CSV) and the two charts of Fig. 2.13 (SVG).
@@ -248,28 +237,13 @@ fn write_noise(
         log_x: true,
         scatter: false,
         series: vec![
-            Series {
-                name: "A-weighted [dB(A)]".into(),
-                points: noise
-                    .bands
-                    .iter()
-                    .zip(&noise.swl_a)
-                    .map(|(&b, &l)| (band_centre(b), l))
-                    .collect(),
-            },
-            Series {
-                name: "unweighted [dB]".into(),
-                points: noise
-                    .bands
-                    .iter()
-                    .zip(&noise.swl)
-                    .map(|(&b, &l)| (band_centre(b), l))
-                    .collect(),
-            },
+            band_series("A-weighted [dB(A)]".into(), &noise.bands, &noise.swl_a),
+            band_series("unweighted [dB]".into(), &noise.bands, &noise.swl),
         ],
     };
     write_atomic(dir, "noise.svg", chart.to_svg().as_bytes())?;
-    let dominant: Vec<_> = dominant_modes(modes, noise, 10)
+    let dominant: Vec<_> = noise
+        .dominant_modes(10)
         .into_iter()
         .map(|(i, share)| serde_json::json!({"mode": modes.modes[i], "share": share}))
         .collect();

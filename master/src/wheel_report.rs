@@ -257,12 +257,16 @@ pub fn write_section_files(section: &WheelSection, dir: &Path) -> Result<()> {
 
 /// A-weighted band levels of a wheel noise result as a chart series.
 pub fn swl_series(name: String, noise: &WheelNoise) -> Series {
+    band_series(name, &noise.bands, &noise.swl_a)
+}
+
+/// Levels per one-third-octave band as a curve over the band centres.
+pub fn band_series(name: String, bands: &[i32], levels: &[f64]) -> Series {
     Series {
         name,
-        points: noise
-            .bands
+        points: bands
             .iter()
-            .zip(&noise.swl_a)
+            .zip(levels)
             .map(|(&b, &l)| (band_centre(b), l))
             .collect(),
     }

@@ -19,6 +19,29 @@ pub fn check_band_range(first: i32, last: i32) -> Result<(), FieldError> {
     Ok(())
 }
 
+/// Sound power levels [dB re 1 pW] of powers [W].
+pub fn power_levels(powers: &[f64]) -> Vec<f64> {
+    powers.iter().map(|w| 10.0 * (w / 1e-12).log10()).collect()
+}
+
+/// A-weighted levels of `levels` in `bands` (IEC 61672-1 at each band's centre).
+pub fn a_weighted(bands: &[i32], levels: &[f64]) -> Vec<f64> {
+    bands
+        .iter()
+        .zip(levels)
+        .map(|(&b, l)| l + a_weighting(band_centre(b)))
+        .collect()
+}
+
+/// The energy sum of levels [dB] (Eq. 3.21 over bands, or of sources).
+pub fn energy_sum(levels: &[f64]) -> f64 {
+    10.0 * levels
+        .iter()
+        .map(|l| 10f64.powf(l / 10.0))
+        .sum::<f64>()
+        .log10()
+}
+
 /// Exact centre frequency of band `n` [Hz].
 pub fn band_centre(n: i32) -> f64 {
     10f64.powf(f64::from(n) / 10.0)

@@ -30,7 +30,9 @@
 //! 10^((n + 1/2)/10)) Hz (the lines outside the bands are not summed; the tests check
 //! Parseval's theorem over all of them).
 
-use crate::acoustics::bands::{a_weighting, band_centre, band_edges, check_band_range};
+use crate::acoustics::bands::{
+    a_weighted, a_weighting, band_centre, band_edges, check_band_range, energy_sum, power_levels,
+};
 use crate::acoustics::contact_force::ContactForce;
 use crate::field::FieldError;
 use crate::numerics::oscillator::{Oscillator, OscillatorError, Start};
@@ -127,6 +129,17 @@ pub struct PerforatedNoise {
     pub sector_triangles: usize,
     /// Distance of the interpolated contact point from the section's [m].
     pub contact_miss: f64,
+}
+
+impl PerforatedNoise {
+    /// The `count` modes with the largest shares, as (index into
+    /// `PerforatedModes::modes`, share), largest first.
+    pub fn dominant_modes(&self, count: usize) -> Vec<(usize, f64)> {
+        let mut ranked: Vec<(usize, f64)> = self.mode_shares.iter().copied().enumerate().collect();
+        ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
+        ranked.truncate(count);
+        ranked
+    }
 }
 
 /// Why the sound power could not be computed.
@@ -434,21 +447,9 @@ pub fn perforated_noise(
             }
         }
     }
-    let swl: Vec<f64> = band_power
-        .iter()
-        .map(|w| 10.0 * (w / 1e-12).log10())
-        .collect();
-    let swl_a: Vec<f64> = bands
-        .iter()
-        .zip(&swl)
-        .map(|(&b, l)| l + a_weighting(band_centre(b)))
-        .collect();
-    let law = 10.0
-        * swl_a
-            .iter()
-            .map(|l| 10f64.powf(l / 10.0))
-            .sum::<f64>()
-            .log10();
+    let swl = power_levels(&band_power);
+    let swl_a = a_weighted(&bands, &swl);
+    let law = energy_sum(&swl_a);
     let total: f64 = mode_energy.iter().sum();
     let sectors = f64::from(modes.sector.sectors);
     Ok(PerforatedNoise {

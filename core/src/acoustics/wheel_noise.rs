@@ -12,7 +12,9 @@
 //! only. The rail's sound power (2.6.2) is not computed here.
 
 use super::track_noise::TrackRadiation;
-use crate::acoustics::bands::{a_weighting, band_centre, band_of, check_band_range};
+use crate::acoustics::bands::{
+    a_weighted, a_weighting, band_centre, band_of, check_band_range, energy_sum, power_levels,
+};
 use crate::acoustics::roughness::{
     RoughnessSpectrum, contact_filter, line_mean_squares, remington_filter,
 };
@@ -474,27 +476,10 @@ pub fn wheel_noise(setup: &RollingSetup, section: &WheelSection, modes: &[Mode])
         }
     }
     let bands: Vec<i32> = (c.first_band..=c.last_band).collect();
-    let levels = |powers: &[f64]| -> Vec<f64> {
-        powers.iter().map(|w| 10.0 * (w / 1e-12).log10()).collect()
-    };
-    let weighted = |levels: &[f64]| -> Vec<f64> {
-        bands
-            .iter()
-            .zip(levels)
-            .map(|(&b, l)| l + a_weighting(band_centre(b)))
-            .collect()
-    };
-    let energy_sum = |levels: &[f64]| -> f64 {
-        10.0 * levels
-            .iter()
-            .map(|l| 10f64.powf(l / 10.0))
-            .sum::<f64>()
-            .log10()
-    };
-    let swl = levels(&band_power);
-    let swl_a = weighted(&swl);
-    let rail_swl_a = weighted(&levels(&rail_power));
-    let sleeper_swl_a = weighted(&levels(&sleeper_power));
+    let swl = power_levels(&band_power);
+    let swl_a = a_weighted(&bands, &swl);
+    let rail_swl_a = a_weighted(&bands, &power_levels(&rail_power));
+    let sleeper_swl_a = a_weighted(&bands, &power_levels(&sleeper_power));
     let law = energy_sum(&swl_a);
     let lar = energy_sum(&rail_swl_a);
     let lasl = energy_sum(&sleeper_swl_a);

@@ -172,11 +172,14 @@ mod tests {
                 .fold(0.0, f64::max);
             errors.push(error);
         }
-        let amplitude = steady_velocity(&o, forcing, 0.0).abs().max(1e-30);
-        assert!(
-            errors[2] < 1e-4 * amplitude.max(1.0 / (TAU * 50.0)),
-            "{errors:?}"
-        );
+        // |W / (w^2 - W^2 + 2 i xi w W)|, the steady velocity's amplitude.
+        let amplitude = forcing
+            / num_complex::Complex64::new(
+                o.omega * o.omega - forcing * forcing,
+                2.0 * o.damping_ratio * o.omega * forcing,
+            )
+            .norm();
+        assert!(errors[2] < 1e-4 * amplitude, "{errors:?}");
         // Second order: halving the step divides the error by about 4.
         assert!(
             errors[0] / errors[1] > 3.5 && errors[1] / errors[2] > 3.5,

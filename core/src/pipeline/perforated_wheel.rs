@@ -279,9 +279,7 @@ impl Evaluator for PerforatedWheelEvaluator {
             .zip(&noise.swl_a)
             .map(|(b, l)| (format!("swl_a_{b}"), *l))
             .collect();
-        let mut ranked: Vec<(usize, f64)> = noise.mode_shares.iter().copied().enumerate().collect();
-        ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
-        for (k, &(i, share)) in ranked.iter().take(3).enumerate() {
+        for (k, (i, share)) in noise.dominant_modes(3).into_iter().enumerate() {
             let mode = &modes.modes[i];
             diagnostics.push((format!("mode{}_hz", k + 1), mode.frequency_hz));
             diagnostics.push((format!("mode{}_harmonic", k + 1), f64::from(mode.harmonic)));
