@@ -587,7 +587,7 @@ fn track_command_runs_the_deformable_model_on_an_outline_file() {
 fn quick_perforated_tables(prefix: &str) -> String {
     format!(
         "[{prefix}modal]\nmax_frequency = 1500.0\n[{prefix}modal.mesh]\n\
-         section_element_size = 0.03\nweb_element_size = 0.06\nhole_element_size = 0.02\n\
+         section_element_size = 0.03\nhub_element_size = 0.03\nweb_element_size = 0.06\nhole_element_size = 0.02\n\
          circumferential_element_size = 0.06\nweb_layers = 1\n\
          [{prefix}force]\nsample_rate_hz = 16384.0\nduration_s = 0.25\nhighest_hz = 4000.0\n\
          [{prefix}force.track]\nmodel = \"timoshenko\"\n\
@@ -692,7 +692,7 @@ fn perforated_modal_command_writes_modes_mesh_and_drawings() {
     let config = dir.join("coarse.toml");
     std::fs::write(
         &config,
-        "[modal]\nmax_frequency = 1500.0\n[modal.mesh]\nsection_element_size = 0.03\n\
+        "[modal]\nmax_frequency = 1500.0\n[modal.mesh]\nsection_element_size = 0.03\nhub_element_size = 0.03\n\
          web_element_size = 0.06\nhole_element_size = 0.02\n\
          circumferential_element_size = 0.06\nweb_layers = 1\n",
     )
@@ -721,6 +721,14 @@ fn perforated_modal_command_writes_modes_mesh_and_drawings() {
     for file in ["modes.json", "planform.svg", "section.svg"] {
         assert!(out.join(file).is_file(), "{file} missing");
     }
+    // The fatigue check on the same factorizations: printed and written.
+    let printed = String::from_utf8_lossy(&run.stdout);
+    assert!(printed.contains("EN 13979-1: stress range"), "{printed}");
+    let fatigue: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("fatigue.json")).unwrap()).unwrap();
+    let margin = fatigue["result"]["margin"].as_f64().unwrap();
+    assert!(margin > 0.2 && margin < 5.0, "{margin}");
+    assert!(fatigue["critical_case"].is_string());
     // The base written beside the report, given back as a user outline with its web band:
     // the same wheel, the same modes.
     let json: serde_json::Value =

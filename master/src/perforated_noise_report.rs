@@ -71,7 +71,8 @@ impl PerforatedNoiseArgs {
         material.validate().map_err(|e| field(e, "material"))?;
         let base = self.design.base()?;
         let started = Instant::now();
-        let Some(modes) = solve_or_report_infeasible(&base, &scheme, &material, &config.modal)?
+        let Some((modes, _)) =
+            solve_or_report_infeasible(&base, &scheme, &material, &config.modal, None)?
         else {
             return Ok(ExitCode::from(3));
         };
@@ -87,6 +88,7 @@ impl PerforatedNoiseArgs {
         let modal_config = PerforatedModalConfig {
             modal: config.modal.clone(),
             material: config.material,
+            ..PerforatedModalConfig::default()
         };
         write_report(&base, &scheme, &modal_config, &modes, 0, dir)?;
         write_force(&force, dir)?;

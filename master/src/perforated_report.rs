@@ -2,7 +2,9 @@
 //! (thesis 3.5.1, 4.3.1; `quietwheel_core::perforated`) written as a mode table (CSV,
 //! JSON), the mesh of the whole wheel with the mode shapes as point data (legacy VTK,
 //! quadratic wedges, for ParaView) and drawings of the planform with its holes and of the
-//! section with its web band (SVG).
+//! section with its web band (SVG), with the EN 13979-1 fatigue check of the same model
+//! (thesis 3.4; `quietwheel_core::perforated::fatigue`) on its factorizations
+//! (fatigue.json).
 
 use crate::config::ConfigError;
 use crate::store::write_atomic;
@@ -10,10 +12,12 @@ use anyhow::{Context, Result};
 use quietwheel_core::FieldError;
 use quietwheel_core::fe::material::Material;
 use quietwheel_core::perforated::base::{BaseWeb, BaseWheel};
+use quietwheel_core::perforated::fatigue::SolidFatigue;
 use quietwheel_core::perforated::mesh::SectorMesh;
 use quietwheel_core::perforated::modal::HarmonicSolution;
 use quietwheel_core::perforated::scheme::PerforationScheme;
 use quietwheel_core::perforated::{PerforatedModalOptions, PerforatedModes};
+use quietwheel_core::wheel::fatigue::FatigueConfig;
 use quietwheel_core::wheel::modal::{ModalOptions, ModeSelection, WheelModel};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
@@ -25,6 +29,8 @@ use std::process::ExitCode;
 #[serde(deny_unknown_fields, default)]
 pub struct PerforatedModalConfig {
     pub modal: PerforatedModalOptions,
+    /// The fatigue check's loads, positions and permissible range.
+    pub fatigue: FatigueConfig,
     pub material: Option<Material>,
 }
 
@@ -56,8 +62,8 @@ pub struct PerforatedDesignArgs {
 pub struct PerforatedModalArgs {
     #[command(flatten)]
     design: PerforatedDesignArgs,
-    /// Options file: `[modal]` (mesh sizes, ligament, max_frequency, cyclic_symmetry)
-    /// and `[material]`.
+    /// Options file: `[modal]` (mesh sizes, ligament, max_frequency, cyclic_symmetry),
+    /// `[fatigue]` and `[material]`.
     #[arg(long)]
     config: Option<PathBuf>,
     /// Mode shapes written to the VTK file (the lowest ones).
@@ -79,6 +85,10 @@ impl PerforatedModalArgs {
             .modal
             .validate()
             .map_err(|e| ConfigError::Field(e.within("modal")))?;
+        config
+            .fatigue
+            .validate()
+            .map_err(|e| ConfigError::Field(e.within("fatigue")))?;
         if let Some(h) = self.compare_axisymmetric {
             let refused = |message: String| {
                 ConfigError::Field(FieldError::new("--compare-axisymmetric", message))
@@ -98,13 +108,20 @@ impl PerforatedModalArgs {
             .validate()
             .map_err(|e| ConfigError::Field(e.within("material")))?;
         let base = self.design.base()?;
-        let Some(modes) = solve_or_report_infeasible(&base, &scheme, &material, &config.modal)?
-        else {
+        let solved = solve_or_report_infeasible(
+            &base,
+            &scheme,
+            &material,
+            &config.modal,
+            Some(&config.fatigue),
+        )?;
+        let Some((modes, Some(fatigue))) = solved else {
             return Ok(ExitCode::from(3));
         };
         std::fs::create_dir_all(&self.out)
             .with_context(|| format!("creating {}", self.out.display()))?;
         write_report(&base, &scheme, &config, &modes, self.vtk_modes, &self.out)?;
+        write_fatigue(&fatigue, &config.fatigue, &self.out)?;
         if let Some(h) = self.compare_axisymmetric {
             compare_axisymmetric(&base, &material, &config, &modes, h, &self.out)?;
         }
@@ -118,8 +135,39 @@ impl PerforatedModalArgs {
             modes.mesh_time.as_secs_f64() * 1e3,
             modes.solve_time.as_secs_f64() * 1e3,
         );
+        let c = &fatigue.critical;
+        println!(
+            "EN 13979-1: stress range {:.1} MPa, margin {:.3} ({}) at (z, r) = ({:.4}, {:.4}) m, {:.1} degrees, {} with the load at {:.1} degrees",
+            fatigue.max_range / 1e6,
+            fatigue.margin,
+            if fatigue.feasible {
+                "feasible"
+            } else {
+                "infeasible"
+            },
+            c.point.0,
+            c.point.1,
+            c.angle_deg,
+            config.fatigue.cases[c.case].name,
+            c.load_angle_deg
+        );
         Ok(ExitCode::SUCCESS)
     }
+}
+
+/// Writes the fatigue check's outcome with the case names (fatigue.json).
+fn write_fatigue(fatigue: &SolidFatigue, config: &FatigueConfig, dir: &Path) -> Result<()> {
+    let json = serde_json::json!({
+        "result": fatigue,
+        "critical_case": config.cases[fatigue.critical.case].name,
+        "config": config,
+    });
+    write_atomic(
+        dir,
+        "fatigue.json",
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
+    Ok(())
 }
 
 /// An options file of a perforated-wheel command (the defaults when none is given).
@@ -139,15 +187,24 @@ pub fn read_options<T: Default + serde::de::DeserializeOwned>(
     })
 }
 
-/// The modes of a design, or `None` after printing why the design is infeasible.
+/// The modes of a design (and its fatigue check when `fatigue` is given), or `None` after
+/// printing why the scheme is infeasible.
 pub fn solve_or_report_infeasible(
     base: &BaseWheel,
     scheme: &PerforationScheme,
     material: &Material,
     options: &PerforatedModalOptions,
-) -> Result<Option<PerforatedModes>> {
-    match PerforatedModes::compute(base, scheme, material, options) {
-        Ok(modes) => Ok(Some(modes)),
+    fatigue: Option<&FatigueConfig>,
+) -> Result<Option<(PerforatedModes, Option<SolidFatigue>)>> {
+    let solved = match fatigue {
+        Some(config) => {
+            PerforatedModes::compute_with_fatigue(base, scheme, material, options, config)
+                .map(|(modes, check)| (modes, Some(check)))
+        }
+        None => PerforatedModes::compute(base, scheme, material, options).map(|m| (m, None)),
+    };
+    match solved {
+        Ok(solved) => Ok(Some(solved)),
         Err(quietwheel_core::perforated::PerforatedError::Scheme(reason)) => {
             eprintln!("infeasible design: {reason}");
             Ok(None)
@@ -287,6 +344,7 @@ pub fn write_report(
             "assembly": modes.solution.timings.assembly.as_secs_f64() * 1e3,
             "factorization": modes.solution.timings.factorization.as_secs_f64() * 1e3,
             "lanczos": modes.solution.timings.lanczos.as_secs_f64() * 1e3,
+            "fatigue_solves": modes.solution.timings.statics.as_secs_f64() * 1e3,
         },
         "harmonics": modes.solution.harmonics.iter().map(|h| serde_json::json!({
             "sector_harmonic": h.harmonic,

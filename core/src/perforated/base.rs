@@ -66,8 +66,13 @@ pub const BASE_WHEEL_RADIUS: f64 = 0.56;
 impl BaseWeb {
     /// The template and genes of this base section.
     pub fn design(self) -> (WheelTemplate, WheelGenes) {
+        // The reference wheel's web (24 mm at the hub, 28 mm at the rim) fails EN 13979-1
+        // on a 0.56 m wheel (margin 0.69 straight, 0.94 curved): thickened to pass it as a
+        // standard wheel does (docs/perforated-wheel.md).
         let template = WheelTemplate {
             rim_depth: 0.05,
+            web_base_thickness_hub: 0.040,
+            web_base_thickness_rim: 0.030,
             ..WheelTemplate::default()
         };
         let genes = WheelGenes {

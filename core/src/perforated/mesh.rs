@@ -30,8 +30,11 @@ use std::f64::consts::TAU;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolidMeshOptions {
-    /// Largest element edge in the hub's and rim's sections [m].
+    /// Largest element edge in the rim's section [m].
     pub section_element_size: f64,
+    /// Largest element edge in the hub's section [m], finer: the web-to-hub fillet is
+    /// where the fatigue check's stress range peaks.
+    pub hub_element_size: f64,
     /// Largest element edge of the web's planform away from the holes [m].
     pub web_element_size: f64,
     /// Largest piece of a hole's edge [m]: the refinement around the holes.
@@ -48,6 +51,7 @@ impl Default for SolidMeshOptions {
     fn default() -> Self {
         Self {
             section_element_size: 0.02,
+            hub_element_size: 0.006,
             web_element_size: 0.02,
             hole_element_size: 0.012,
             circumferential_element_size: 0.05,
@@ -62,6 +66,7 @@ impl SolidMeshOptions {
     pub fn validate(&self) -> Result<(), FieldError> {
         for (field, value) in [
             ("section_element_size", self.section_element_size),
+            ("hub_element_size", self.hub_element_size),
             ("web_element_size", self.web_element_size),
             ("hole_element_size", self.hole_element_size),
             (
@@ -322,11 +327,15 @@ pub fn sector_mesh(
         let cut_points: Vec<f64> = (0..=layers)
             .map(|k| front + (back - front) * k as f64 / layers as f64)
             .collect();
-        let (points, circles) =
-            base.clipped_section(cut, inside, options.section_element_size, &cut_points);
+        let h = if inside {
+            options.hub_element_size
+        } else {
+            options.section_element_size
+        };
+        let (points, circles) = base.clipped_section(cut, inside, h, &cut_points);
         let section = mesh_region(
             &[BoundaryLoop { points, circles }],
-            options.section_element_size,
+            h,
             options.min_angle_deg,
         )
         .map_err(|error| SolidMeshError::Region {

@@ -1,10 +1,12 @@
 //! The perforated wheel of the thesis's first methodology (3.3.1, 3.5.1, 4.3): a base
 //! wheel ([`base`]) with a perforation scheme ([`scheme`]), its three-dimensional mesh of
 //! quadratic wedges ([`mesh`]), the modal analysis by cyclic symmetry ([`modal`]) and the
-//! identification of its modes ([`identify`]), and its radiating surface and contact
-//! point ([`surface`]). [`PerforatedModes`] runs them in turn.
+//! identification of its modes ([`identify`]), its radiating surface and contact point
+//! ([`surface`]), and the EN 13979-1 fatigue check on the modal analysis's factors
+//! ([`fatigue`]). [`PerforatedModes`] runs them in turn.
 
 pub mod base;
+pub mod fatigue;
 pub mod identify;
 pub mod mesh;
 pub mod modal;
@@ -13,10 +15,12 @@ pub mod surface;
 
 use crate::fe::material::Material;
 use crate::field::FieldError;
+use crate::wheel::fatigue::FatigueConfig;
 use base::BaseWheel;
+use fatigue::{FatigueLoads, SolidFatigue, fatigue_check};
 use identify::{ModeClass, flange_face_line, identify};
 use mesh::{SectorMesh, SolidMeshError, SolidMeshOptions, sector_mesh};
-use modal::{CyclicError, CyclicSolution, cyclic_modes};
+use modal::{CyclicError, CyclicSolution, cyclic_modes_and_statics};
 use scheme::{PerforationScheme, SchemeError};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
@@ -104,6 +108,8 @@ pub enum PerforatedError {
     Solver(#[from] CyclicError),
     #[error("option {0}")]
     Option(FieldError),
+    #[error("fatigue check: {0}")]
+    Fatigue(String),
 }
 
 // By hand, not `#[from]`: the message carries the reason, and a source besides would
@@ -137,7 +143,35 @@ impl PerforatedModes {
         material: &Material,
         options: &PerforatedModalOptions,
     ) -> Result<Self, PerforatedError> {
+        Self::solve(base, scheme, material, options, None).map(|(modes, _)| modes)
+    }
+
+    /// [`Self::compute`] and the EN 13979-1 fatigue check ([`fatigue`]) on the same
+    /// factorizations.
+    pub fn compute_with_fatigue(
+        base: &BaseWheel,
+        scheme: &PerforationScheme,
+        material: &Material,
+        options: &PerforatedModalOptions,
+        fatigue: &FatigueConfig,
+    ) -> Result<(Self, SolidFatigue), PerforatedError> {
+        let (modes, fatigue) = Self::solve(base, scheme, material, options, Some(fatigue))?;
+        Ok((modes, fatigue.expect("the check was asked for")))
+    }
+
+    fn solve(
+        base: &BaseWheel,
+        scheme: &PerforationScheme,
+        material: &Material,
+        options: &PerforatedModalOptions,
+        fatigue: Option<&FatigueConfig>,
+    ) -> Result<(Self, Option<SolidFatigue>), PerforatedError> {
         options.validate().map_err(PerforatedError::Option)?;
+        if let Some(config) = fatigue {
+            config
+                .validate()
+                .map_err(|e| PerforatedError::Option(e.within("fatigue")))?;
+        }
         scheme.check_fit(
             base.web_inner_radius,
             base.web_outer_radius,
@@ -150,14 +184,33 @@ impl PerforatedModes {
             1
         };
         let sector = sector_mesh(base, scheme, sectors, &options.mesh)?;
+        let first_hole = scheme.holes().first().map_or(0.0, |h| h.angle);
+        let loads = fatigue
+            .map(|config| FatigueLoads::new(&sector, base, first_hole, config))
+            .transpose()
+            .map_err(PerforatedError::Fatigue)?;
         let mesh_time = started.elapsed();
         let solved = Instant::now();
-        let solution = cyclic_modes(&sector, material, options.max_frequency)?;
+        let no_loads = Vec::new();
+        let (solution, statics) = cyclic_modes_and_statics(
+            &sector,
+            material,
+            options.max_frequency,
+            loads.as_ref().map_or(&no_loads, |l| &l.loads),
+        )?;
+        let check = match (fatigue, &loads) {
+            (Some(config), Some(loads)) => Some(
+                fatigue_check(&sector, base, material, loads, &statics, config)
+                    .map_err(PerforatedError::Fatigue)?,
+            ),
+            _ => None,
+        };
+        drop(statics);
         let solve_time = solved.elapsed();
         let mut modes = Self::identified(base, sector, solution);
         modes.mesh_time = mesh_time;
         modes.solve_time = solve_time;
-        Ok(modes)
+        Ok((modes, check))
     }
 
     /// The modes of a solved sector (or whole wheel) of `base`, identified.

@@ -18,6 +18,16 @@
 //! limit is converged and one is known to lie above it. The element matrices are computed
 //! once and shared by every k, and so are the sparsity pattern and its symbolic analysis
 //! (every harmonic has the same unknowns).
+//!
+//! Static loads (the fatigue check's, `super::fatigue`) are solved on the same factors. A
+//! load that is not sector-periodic (a force on one sector copy) is the sum of its sector
+//! harmonics: a force `f` on copy m contributes `e^(-i k m alpha) f` to harmonic k, whose
+//! displacement solves `K_k u_k = f_k`, and copy s moves by
+//! `(1 / g) sum_k e^(i k s alpha) u_k` (harmonics g - k the conjugates of k). The factor is
+//! of `A = K - sigma M` (sigma < 0), and `K^-1 = A^-1 + sum_i z_i z_i^H (-sigma) /
+//! (lambda_i (lambda_i - sigma))` over the mass-normalised modes: one solve with `A` and
+//! that sum over the modes found is exact for them, and leaves a relative error of at
+//! most `-sigma / (lambda - sigma)` (3e-6 at 6 kHz) in the content of the modes above.
 
 use super::mesh::SectorMesh;
 use crate::fe::material::Material;
@@ -46,6 +56,24 @@ pub struct HarmonicSolution {
     pub shapes: Vec<Vec<f64>>,
 }
 
+/// A point force on one copy of the sector (the sector turned by `copy` sector angles),
+/// at its node `node`, in that copy's own axes [N].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NodalForce {
+    pub copy: u32,
+    pub node: usize,
+    pub force: [f64; 3],
+}
+
+/// The static displacements of one sector harmonic, one field per load in the layout of
+/// [`HarmonicSolution::shapes`] (real parts, then imaginary parts for a complex harmonic).
+#[derive(Clone, Debug)]
+pub struct HarmonicStatics {
+    pub harmonic: u32,
+    pub complex: bool,
+    pub displacements: Vec<Vec<f64>>,
+}
+
 /// The modal analysis of a sector mesh.
 #[derive(Clone, Debug)]
 pub struct CyclicSolution {
@@ -62,6 +90,8 @@ pub struct CyclicTimings {
     pub assembly: Duration,
     pub factorization: Duration,
     pub lanczos: Duration,
+    /// The static loads' solves and modal corrections (none without loads).
+    pub statics: Duration,
 }
 
 /// Why a modal analysis failed.
@@ -149,31 +179,56 @@ impl Reduction {
     /// dof as a combination of the unknowns, `u_second = e^(i k alpha) R u_first` on the
     /// second side.
     fn local_map(&self, element: &[usize; WEDGE_NODES]) -> DofMap {
+        let mut map = Vec::with_capacity(WEDGE_DOFS);
+        for &node in element {
+            map.extend(self.node_map(node));
+        }
+        map
+    }
+
+    /// The map of one node's three dofs (see [`Self::local_map`]).
+    fn node_map(&self, node: usize) -> [Vec<(usize, c64)>; 3] {
         let phase = c64::new(self.phase.0, self.phase.1);
         let (c, s) = (self.alpha.cos(), self.alpha.sin());
         let rotation = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]];
-        let mut map = Vec::with_capacity(WEDGE_DOFS);
-        for &node in element {
-            for (a, rotation_row) in rotation.iter().enumerate() {
-                let mut entries = Vec::new();
-                if self.first_dof[node] != usize::MAX {
-                    entries.push((self.first_dof[node] + a, c64::new(1.0, 0.0)));
-                } else if let Some(first) = self.partner[node]
-                    && self.first_dof[first] != usize::MAX
-                {
-                    // Every entry the rotation can have (not only the non-zero ones): the
-                    // pattern is then the same for every harmonic.
-                    for (b, &rab) in rotation_row.iter().enumerate() {
-                        if (a == 2) != (b == 2) {
-                            continue;
-                        }
-                        entries.push((self.first_dof[first] + b, phase * rab));
+        std::array::from_fn(|a| {
+            let mut entries = Vec::new();
+            if self.first_dof[node] != usize::MAX {
+                entries.push((self.first_dof[node] + a, c64::new(1.0, 0.0)));
+            } else if let Some(first) = self.partner[node]
+                && self.first_dof[first] != usize::MAX
+            {
+                // Every entry the rotation can have (not only the non-zero ones): the
+                // pattern is then the same for every harmonic.
+                for (b, &rab) in rotation[a].iter().enumerate() {
+                    if (a == 2) != (b == 2) {
+                        continue;
+                    }
+                    entries.push((self.first_dof[first] + b, phase * rab));
+                }
+            }
+            entries
+        })
+    }
+
+    /// The harmonic's right-hand sides (column-major, `free_dofs` rows) of `loads`:
+    /// `G^H f_k`, with `f_k` each force phased by its copy.
+    fn load_vectors(&self, harmonic: u32, sectors: u32, loads: &[Vec<NodalForce>]) -> Vec<c64> {
+        let n = self.free_dofs;
+        let mut rhs = vec![c64::new(0.0, 0.0); n * loads.len()];
+        for (column, forces) in rhs.chunks_exact_mut(n.max(1)).zip(loads) {
+            for force in forces {
+                let turns = u64::from(harmonic) * u64::from(force.copy) % u64::from(sectors);
+                let angle = -TAU * turns as f64 / f64::from(sectors);
+                let phase = c64::new(angle.cos(), angle.sin());
+                for (a, entries) in self.node_map(force.node).iter().enumerate() {
+                    for &(p, coefficient) in entries {
+                        column[p] += coefficient.conj() * phase * force.force[a];
                     }
                 }
-                map.push(entries);
             }
         }
-        map
+        rhs
     }
 }
 
@@ -243,6 +298,17 @@ pub fn cyclic_modes(
     material: &Material,
     max_frequency: f64,
 ) -> Result<CyclicSolution, CyclicError> {
+    cyclic_modes_and_statics(sector, material, max_frequency, &[]).map(|(modes, _)| modes)
+}
+
+/// [`cyclic_modes`], and the static displacements of every harmonic under `loads` (each a
+/// set of point forces on the wheel, see the module documentation) on the same factors.
+pub fn cyclic_modes_and_statics(
+    sector: &SectorMesh,
+    material: &Material,
+    max_frequency: f64,
+    loads: &[Vec<NodalForce>],
+) -> Result<(CyclicSolution, Vec<HarmonicStatics>), CyclicError> {
     let started = Instant::now();
     let elements: Vec<_> = (0..sector.mesh.elements.len())
         .map(|e| wedge_matrices(&sector.mesh.element_coordinates(e), material))
@@ -253,6 +319,7 @@ pub fn cyclic_modes(
     };
     let limit = (TAU * max_frequency).powi(2);
     let mut harmonics = Vec::new();
+    let mut statics = Vec::new();
     let mut largest_problem = 0;
     // One pattern and symbolic analysis for every harmonic (the same unknowns).
     let mut pattern: Option<(SymmetricPattern, CholeskyAnalysis)> = None;
@@ -301,6 +368,44 @@ pub fn cyclic_modes(
             lanczos = lanczos.for_real_form(reduction.free_dofs);
             let pairs = lanczos.up_to(&pencil, limit, ESTIMATE_TOLERANCE, LANCZOS_BLOCK)?;
             timings.lanczos += solve.elapsed();
+            if !loads.is_empty() {
+                let statics_time = Instant::now();
+                let mut x = reduction.load_vectors(k, sector.sectors, loads);
+                let f = x.clone();
+                factor.solve_in_place(&mut x);
+                let n = reduction.free_dofs;
+                for (z, &lambda) in pairs.vectors.iter().zip(&pairs.values) {
+                    let scale = -shift / (lambda * (lambda - shift));
+                    for (u, f) in x.chunks_exact_mut(n).zip(f.chunks_exact(n)) {
+                        // z^H f with z = a + i b stored as (a, b).
+                        let mut dot = c64::new(0.0, 0.0);
+                        for i in 0..n {
+                            dot += c64::new(z[i], -z[n + i]) * f[i];
+                        }
+                        let c = dot * scale;
+                        for i in 0..n {
+                            u[i] += c64::new(z[i], z[n + i]) * c;
+                        }
+                    }
+                }
+                let displacements = x
+                    .chunks_exact(n)
+                    .map(|u| {
+                        let real_form: Vec<f64> = u
+                            .iter()
+                            .map(|v| v.re)
+                            .chain(u.iter().map(|v| v.im))
+                            .collect();
+                        expand(sector, &reduction, &real_form)
+                    })
+                    .collect();
+                statics.push(HarmonicStatics {
+                    harmonic: k,
+                    complex: true,
+                    displacements,
+                });
+                timings.statics += statics_time.elapsed();
+            }
             pairs
         } else {
             // Real: the phases are +-1, the imaginary parts zero.
@@ -317,6 +422,37 @@ pub fn cyclic_modes(
             };
             let pairs = lanczos.up_to(&pencil, limit, ESTIMATE_TOLERANCE, LANCZOS_BLOCK)?;
             timings.lanczos += solve.elapsed();
+            if !loads.is_empty() {
+                let statics_time = Instant::now();
+                // The phases are +-1 here: the loads are real.
+                let mut x: Vec<f64> = reduction
+                    .load_vectors(k, sector.sectors, loads)
+                    .iter()
+                    .map(|v| v.re)
+                    .collect();
+                let f = x.clone();
+                factor.solve_in_place(&mut x);
+                let n = reduction.free_dofs;
+                for (z, &lambda) in pairs.vectors.iter().zip(&pairs.values) {
+                    let scale = -shift / (lambda * (lambda - shift));
+                    for (u, f) in x.chunks_exact_mut(n).zip(f.chunks_exact(n)) {
+                        let c = scale * z.iter().zip(f).map(|(a, b)| a * b).sum::<f64>();
+                        for (u, z) in u.iter_mut().zip(z) {
+                            *u += c * z;
+                        }
+                    }
+                }
+                let displacements = x
+                    .chunks_exact(n)
+                    .map(|u| expand(sector, &reduction, u))
+                    .collect();
+                statics.push(HarmonicStatics {
+                    harmonic: k,
+                    complex: false,
+                    displacements,
+                });
+                timings.statics += statics_time.elapsed();
+            }
             pairs
         };
         let (eigenvalues, kept, solves) = (pairs.values, &pairs.vectors, pairs.steps);
@@ -329,11 +465,14 @@ pub fn cyclic_modes(
             shapes,
         });
     }
-    Ok(CyclicSolution {
-        harmonics,
-        largest_problem,
-        timings,
-    })
+    Ok((
+        CyclicSolution {
+            harmonics,
+            largest_problem,
+            timings,
+        },
+        statics,
+    ))
 }
 
 /// The shifted stiffness `K - shift M` and the mass of one harmonic on `pattern`, each

@@ -154,14 +154,12 @@ pub fn sector_surface(sector: &SectorMesh) -> Vec<SurfaceTriangle> {
     triangles
 }
 
-/// The contact point of `base` on the sector's first side, or `None` when no surface edge
-/// there passes within 1 mm of it.
-pub fn contact_probe(sector: &SectorMesh, base: &BaseWheel) -> Option<ContactProbe> {
-    let (zc, rc) = base.section.contact_point;
-    let angle = sector.start_angle;
+/// The quadratic edges (end, middle, end nodes) of the surface that lie in the half-plane
+/// through the axis at `angle`: the outline of the wheel's section there, where the mesh
+/// has nodes in that plane.
+pub fn section_edges(sector: &SectorMesh, angle: f64) -> Vec<[usize; 3]> {
     let nodes = &sector.mesh.nodes;
-    let section_point = |n: usize| (nodes[n][2], nodes[n][0].hypot(nodes[n][1]));
-    let mut best: Option<ContactProbe> = None;
+    let mut edges = Vec::new();
     for face in boundary_faces(sector) {
         let k = face.corners.len();
         for side in 0..k {
@@ -170,40 +168,53 @@ pub fn contact_probe(sector: &SectorMesh, base: &BaseWheel) -> Option<ContactPro
                 face.mids[side],
                 face.corners[(side + 1) % k],
             ];
-            if !edge.iter().all(|&n| in_half_plane(nodes[n], angle)) {
-                continue;
+            if edge.iter().all(|&n| in_half_plane(nodes[n], angle)) {
+                edges.push(edge);
             }
-            let points = edge.map(section_point);
-            // The nearest point of the quadratic edge, sampled then refined by bisection
-            // of the sampling interval.
-            let at = |s: f64| -> ([f64; 3], f64) {
-                let w = [0.5 * s * (s - 1.0), 1.0 - s * s, 0.5 * s * (s + 1.0)];
-                let z: f64 = (0..3).map(|i| w[i] * points[i].0).sum();
-                let r: f64 = (0..3).map(|i| w[i] * points[i].1).sum();
-                (w, (z - zc).hypot(r - rc))
-            };
-            let (mut lo, mut hi) = (-1.0, 1.0);
-            for _ in 0..6 {
-                let samples = 20;
-                let width = (hi - lo) / f64::from(samples);
-                let nearest = (0..=samples)
-                    .map(|i| lo + width * f64::from(i))
-                    .min_by(|&a, &b| at(a).1.total_cmp(&at(b).1))
-                    .expect("samples");
-                lo = (nearest - width).max(-1.0);
-                hi = (nearest + width).min(1.0);
-            }
-            let s = 0.5 * (lo + hi);
-            let (weights, miss) = at(s);
-            if best.is_none_or(|b| miss < b.miss) {
-                let (sin, cos) = angle.sin_cos();
-                best = Some(ContactProbe {
-                    nodes: edge,
-                    weights,
-                    radial: [cos, sin, 0.0],
-                    miss,
-                });
-            }
+        }
+    }
+    edges
+}
+
+/// The contact point of `base` on the sector's first side, or `None` when no surface edge
+/// there passes within 1 mm of it.
+pub fn contact_probe(sector: &SectorMesh, base: &BaseWheel) -> Option<ContactProbe> {
+    let (zc, rc) = base.section.contact_point;
+    let angle = sector.start_angle;
+    let nodes = &sector.mesh.nodes;
+    let section_point = |n: usize| (nodes[n][2], nodes[n][0].hypot(nodes[n][1]));
+    let mut best: Option<ContactProbe> = None;
+    for edge in section_edges(sector, angle) {
+        let points = edge.map(section_point);
+        // The nearest point of the quadratic edge, sampled then refined by bisection
+        // of the sampling interval.
+        let at = |s: f64| -> ([f64; 3], f64) {
+            let w = [0.5 * s * (s - 1.0), 1.0 - s * s, 0.5 * s * (s + 1.0)];
+            let z: f64 = (0..3).map(|i| w[i] * points[i].0).sum();
+            let r: f64 = (0..3).map(|i| w[i] * points[i].1).sum();
+            (w, (z - zc).hypot(r - rc))
+        };
+        let (mut lo, mut hi) = (-1.0, 1.0);
+        for _ in 0..6 {
+            let samples = 20;
+            let width = (hi - lo) / f64::from(samples);
+            let nearest = (0..=samples)
+                .map(|i| lo + width * f64::from(i))
+                .min_by(|&a, &b| at(a).1.total_cmp(&at(b).1))
+                .expect("samples");
+            lo = (nearest - width).max(-1.0);
+            hi = (nearest + width).min(1.0);
+        }
+        let s = 0.5 * (lo + hi);
+        let (weights, miss) = at(s);
+        if best.is_none_or(|b| miss < b.miss) {
+            let (sin, cos) = angle.sin_cos();
+            best = Some(ContactProbe {
+                nodes: edge,
+                weights,
+                radial: [cos, sin, 0.0],
+                miss,
+            });
         }
     }
     best.filter(|b| b.miss < 1e-3)

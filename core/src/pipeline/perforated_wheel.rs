@@ -1,17 +1,23 @@
 //! The perforation-scheme problem of the genetic algorithm (thesis 3.3.1, Table 3.1, 4.3):
 //! genome `n_layer` + (N_l, X_l, R_l) per layer -> scheme (infeasible with its reason when
 //! holes touch each other or come closer than the ligament to the fillets: the death
-//! penalty) -> the 3D modal analysis by cyclic symmetry (`crate::perforated`) -> the
-//! time-domain response to the study's fixed contact force and the sound power with
-//! radiation efficiency 1 (`crate::acoustics::perforated_noise`) -> the objectives, all
-//! recorded for every feasible design:
+//! penalty) -> the 3D modal analysis by cyclic symmetry (`crate::perforated`) and, on its
+//! factorizations, the EN 13979-1 fatigue check at load positions every 5 degrees
+//! (`crate::perforated::fatigue`; a stress range at or above the permissible one is the
+//! death penalty, with its point and case) -> the time-domain response to the study's
+//! fixed contact force and the sound power with radiation efficiency 1
+//! (`crate::acoustics::perforated_noise`) -> the objectives, all recorded for every
+//! feasible design:
 //!
 //! * `law_dba`: L_A,W (Eq. 3.21) of the A-weighted bands 17-37;
 //! * `mass_kg`: the perforated wheel's mass;
-//! * `modes`: the number of modes below 6 kHz (N_m of 3.3.1, a pair counted twice).
+//! * `modes`: the number of modes below 6 kHz (N_m of 3.3.1, a pair counted twice);
+//! * `fatigue_margin`: Delta A_m / delta_sigma_c.
 //!
-//! and as diagnostics the band levels (`swl_a_<band>`) and the three modes with the
-//! largest shares (`mode<k>_hz`, `mode<k>_harmonic`, `mode<k>_share`, as Tables 4.4, 4.6).
+//! and as diagnostics the band levels (`swl_a_<band>`), the three modes with the largest
+//! shares (`mode<k>_hz`, `mode<k>_harmonic`, `mode<k>_share`, as Tables 4.4, 4.6) and the
+//! fatigue check's critical point (`stress_range_mpa`, `critical_z_m`, `critical_r_m`,
+//! `critical_angle_deg`, `critical_load_angle_deg`).
 //!
 //! The genes, in this order: `n_layer` (integer, 1 to at most 3), then per layer l = 1..
 //! the hole count `N_l` (integer), the hole-centre position `X_l` and the hole radius `R_l`
@@ -35,6 +41,7 @@ use crate::perforated::scheme::{
 };
 use crate::perforated::{PerforatedError, PerforatedModalOptions, PerforatedModes};
 use crate::track::table::ProcessCache;
+use crate::wheel::fatigue::FatigueConfig;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -47,6 +54,9 @@ pub struct PerforatedProblemConfig {
     pub modal: PerforatedModalOptions,
     pub force: ContactForceConfig,
     pub noise: PerforatedNoiseOptions,
+    /// The EN 13979-1 check (thesis 3.4; load positions `position_step_deg` over
+    /// `position_span_deg`).
+    pub fatigue: FatigueConfig,
     pub material: Option<Material>,
 }
 
@@ -57,6 +67,7 @@ impl Default for PerforatedProblemConfig {
             modal: PerforatedModalOptions::default(),
             force: ContactForceConfig::default(),
             noise: PerforatedNoiseOptions::default(),
+            fatigue: FatigueConfig::default(),
             material: None,
         }
     }
@@ -68,6 +79,7 @@ impl PerforatedProblemConfig {
         self.modal.validate().map_err(|e| e.within("modal"))?;
         self.force.validate().map_err(|e| e.within("force"))?;
         self.noise.validate().map_err(|e| e.within("noise"))?;
+        self.fatigue.validate().map_err(|e| e.within("fatigue"))?;
         if let Some(m) = &self.material {
             m.validate().map_err(|e| e.within("material"))?;
         }
@@ -185,6 +197,7 @@ pub struct PerforatedObjectives {
     pub law_dba: f64,
     pub mass_kg: f64,
     pub modes: f64,
+    pub fatigue_margin: f64,
 }
 
 impl Objectives for PerforatedObjectives {
@@ -193,6 +206,7 @@ impl Objectives for PerforatedObjectives {
             ("law_dba", self.law_dba),
             ("mass_kg", self.mass_kg),
             ("modes", self.modes),
+            ("fatigue_margin", self.fatigue_margin),
         ]
     }
 }
@@ -242,20 +256,47 @@ impl Evaluator for PerforatedWheelEvaluator {
             Ok(scheme) => scheme,
             Err(message) => return Outcome::error(message),
         };
-        let modes =
-            match PerforatedModes::compute(&self.base, &scheme, &self.material, &self.config.modal)
-            {
-                Ok(modes) => modes,
-                Err(PerforatedError::Scheme(reason)) => {
-                    // No graded margin for geometry: -1 marks "not a wheel".
-                    return Outcome::Infeasible {
-                        reason: reason.to_string(),
-                        margin: -1.0,
-                        diagnostics: Vec::new(),
-                    };
-                }
-                Err(e) => return Outcome::error(format!("modal analysis: {e}")),
+        let computed = PerforatedModes::compute_with_fatigue(
+            &self.base,
+            &scheme,
+            &self.material,
+            &self.config.modal,
+            &self.config.fatigue,
+        );
+        let (modes, fatigue) = match computed {
+            Ok(solved) => solved,
+            Err(PerforatedError::Scheme(reason)) => {
+                // No graded margin for geometry: -1 marks "not a wheel".
+                return Outcome::Infeasible {
+                    reason: reason.to_string(),
+                    margin: -1.0,
+                    diagnostics: Vec::new(),
+                };
+            }
+            Err(e) => return Outcome::error(format!("modal analysis: {e}")),
+        };
+        let volume = modes.sector.mesh.volume() * f64::from(modes.sector.sectors);
+        let mass = volume * self.material.density;
+        let critical = &fatigue.critical;
+        if !fatigue.feasible {
+            return Outcome::Infeasible {
+                reason: format!(
+                    "EN 13979-1: stress range {:.1} MPa at (z, r) = ({:.4}, {:.4}) m, {:.1} degrees ({}, load at {:.1} degrees) reaches the permissible {:.0} MPa",
+                    fatigue.max_range / 1e6,
+                    critical.point.0,
+                    critical.point.1,
+                    critical.angle_deg,
+                    self.config.fatigue.cases[critical.case].name,
+                    critical.load_angle_deg,
+                    fatigue.permissible_range / 1e6
+                ),
+                margin: fatigue.margin - 1.0,
+                diagnostics: vec![
+                    ("fatigue_margin".into(), fatigue.margin),
+                    ("mass_kg".into(), mass),
+                ],
             };
+        }
         let noise = match perforated_noise(&modes, &self.base, &self.force, &self.config.noise) {
             Ok(noise) if noise.law.is_finite() => noise,
             Ok(noise) => {
@@ -266,12 +307,12 @@ impl Evaluator for PerforatedWheelEvaluator {
             }
             Err(e) => return Outcome::error(format!("sound power: {e}")),
         };
-        let volume = modes.sector.mesh.volume() * f64::from(modes.sector.sectors);
         let count: usize = modes.modes.iter().map(|m| if m.pair { 2 } else { 1 }).sum();
         let objectives = PerforatedObjectives {
             law_dba: noise.law,
-            mass_kg: volume * self.material.density,
+            mass_kg: mass,
             modes: count as f64,
+            fatigue_margin: fatigue.margin,
         };
         let mut diagnostics: Vec<(String, f64)> = noise
             .bands
@@ -286,6 +327,13 @@ impl Evaluator for PerforatedWheelEvaluator {
             diagnostics.push((format!("mode{}_share", k + 1), share));
         }
         diagnostics.push(("sectors".into(), f64::from(modes.sector.sectors)));
+        diagnostics.extend([
+            ("stress_range_mpa".into(), fatigue.max_range / 1e6),
+            ("critical_z_m".into(), critical.point.0),
+            ("critical_r_m".into(), critical.point.1),
+            ("critical_angle_deg".into(), critical.angle_deg),
+            ("critical_load_angle_deg".into(), critical.load_angle_deg),
+        ]);
         objectives.feasible(diagnostics)
     }
 }
@@ -359,6 +407,44 @@ mod tests {
             },
             ..PerforatedProblemConfig::default()
         };
+        // A permissible range between this design's stress range and twice it: a
+        // feasible design with its margin; below its range the death penalty, graded.
+        let probe = PerforatedWheelEvaluator::new(PerforatedProblemConfig {
+            fatigue: FatigueConfig {
+                permissible_range: 1e10,
+                ..FatigueConfig::default()
+            },
+            ..config.clone()
+        })
+        .unwrap();
+        let Outcome::Feasible { diagnostics, .. } = probe.evaluate(&[1.0, 6.0, 0.3, 0.03]) else {
+            panic!("feasible under any stress");
+        };
+        let range = diagnostics
+            .iter()
+            .find(|(n, _)| n == "stress_range_mpa")
+            .unwrap()
+            .1
+            * 1e6;
+        assert!((100e6..2000e6).contains(&range), "{range}");
+        let with_permissible = |permissible_range: f64| PerforatedProblemConfig {
+            fatigue: FatigueConfig {
+                permissible_range,
+                ..FatigueConfig::default()
+            },
+            ..config.clone()
+        };
+        match PerforatedWheelEvaluator::new(with_permissible(0.8 * range))
+            .unwrap()
+            .evaluate(&[1.0, 6.0, 0.3, 0.03])
+        {
+            Outcome::Infeasible { reason, margin, .. } => {
+                assert!(reason.starts_with("EN 13979-1"), "{reason}");
+                assert!((margin + 0.2).abs() < 1e-9, "{margin}");
+            }
+            other => panic!("{other:?}"),
+        }
+        let config = with_permissible(1.6 * range);
         let evaluator = PerforatedWheelEvaluator::new(config.clone()).unwrap();
         let unperforated_mass = {
             let base = BaseWheel::template(BaseWeb::Straight).unwrap();
@@ -378,13 +464,14 @@ mod tests {
         else {
             panic!("a feasible design");
         };
-        let [law, mass, modes] = objectives[..] else {
-            panic!("three objectives");
+        let [law, mass, modes, margin] = objectives[..] else {
+            panic!("four objectives");
         };
+        assert!((margin - 1.6).abs() < 1e-9, "{margin}");
         assert!(law.is_finite() && law > 60.0, "{law}");
-        // Six holes of 30 mm through a web of about 26 mm: about 3.4 kg less.
+        // Six holes of 30 mm through a web of about 37 mm: about 4.9 kg less.
         let removed = unperforated_mass - mass;
-        assert!((2.5..4.5).contains(&removed), "{removed} kg");
+        assert!((4.3..5.5).contains(&removed), "{removed} kg");
         assert!(modes >= 8.0);
         let value = |name: &str| diagnostics.iter().find(|(n, _)| n == name).unwrap().1;
         assert_eq!(value("sectors"), 6.0);

@@ -72,6 +72,12 @@ pub struct FatigueConfig {
     pub angles: usize,
     /// Half length of the load patch, along the boundary and the circumference [m].
     pub patch_half_length: f64,
+    /// Wheels without rotational symmetry (perforated, `crate::perforated::fatigue`): the
+    /// load positions' angular step delta Theta [degrees] (thesis 3.4: 5).
+    pub position_step_deg: f64,
+    /// ... and the span they cover from the first hole [degrees] (thesis 3.4: a quarter
+    /// of the wheel, 90).
+    pub position_span_deg: f64,
 }
 
 impl Default for FatigueConfig {
@@ -104,6 +110,8 @@ impl Default for FatigueConfig {
             max_harmonic: 8,
             angles: 72,
             patch_half_length: 0.007,
+            position_step_deg: 5.0,
+            position_span_deg: 90.0,
         }
     }
 }
@@ -140,6 +148,26 @@ impl FatigueConfig {
             return Err(FieldError::new(
                 "angles",
                 format!("must be in [8, 3600], got {}", self.angles),
+            ));
+        }
+        if !(self.position_step_deg.is_finite() && (0.5..=45.0).contains(&self.position_step_deg)) {
+            return Err(FieldError::new(
+                "position_step_deg",
+                format!(
+                    "must lie between 0.5 and 45 degrees, got {}",
+                    self.position_step_deg
+                ),
+            ));
+        }
+        if !(self.position_span_deg.is_finite()
+            && (self.position_step_deg..=360.0).contains(&self.position_span_deg))
+        {
+            return Err(FieldError::new(
+                "position_span_deg",
+                format!(
+                    "must lie between position_step_deg ({}) and 360 degrees, got {}",
+                    self.position_step_deg, self.position_span_deg
+                ),
             ));
         }
         if self.cases.is_empty() {
@@ -515,7 +543,7 @@ pub fn fatigue_check(
 
 /// Largest eigenvalue of a symmetric 3x3 matrix (trigonometric solution of the
 /// characteristic cubic).
-fn largest_eigenvalue(m: &Matrix3<f64>) -> f64 {
+pub(crate) fn largest_eigenvalue(m: &Matrix3<f64>) -> f64 {
     let p1 = m[(0, 1)].powi(2) + m[(0, 2)].powi(2) + m[(1, 2)].powi(2);
     let q = (m[(0, 0)] + m[(1, 1)] + m[(2, 2)]) / 3.0;
     let p2 = (m[(0, 0)] - q).powi(2) + (m[(1, 1)] - q).powi(2) + (m[(2, 2)] - q).powi(2) + 2.0 * p1;
@@ -650,6 +678,42 @@ mod tests {
 
     fn applied_norm(f: &[f64]) -> f64 {
         f.iter().map(|v| v * v).sum::<f64>().sqrt()
+    }
+
+    /// The tread loads act on the tread at their z (a regression: the rim's inner face,
+    /// an edge on z = 0, once counted as a crossing of every z and drew them to the
+    /// flange's back): the radial forces' centre is the load's z, their radius the
+    /// tread's.
+    #[test]
+    fn tread_loads_act_on_the_tread_at_their_axial_position() {
+        let model = reference_model(0.007);
+        let config = FatigueConfig::default();
+        let vectors = LoadCases::new(&model, &config).unwrap().vectors(0);
+        for (case, v) in config.cases.iter().zip(&vectors) {
+            let LoadPoint::Tread { z } = case.loads[0].point else {
+                panic!("the first load of every case is on the tread");
+            };
+            let (mut force, mut moment, mut radius) = (0.0, 0.0, 0.0);
+            for (i, &[zi, ri]) in model.mesh().nodes.iter().enumerate() {
+                force += v[3 * i];
+                moment += zi * v[3 * i];
+                radius += ri * v[3 * i];
+            }
+            assert!((force + 1.25 * 60e3).abs() < 1e-6, "{}: {force}", case.name);
+            assert!(
+                (moment / force - z).abs() < 1e-4,
+                "{}: at z = {}",
+                case.name,
+                moment / force
+            );
+            let tread = model.section().wheel_radius;
+            assert!(
+                (radius / force - tread).abs() < 0.005,
+                "{}: at r = {}",
+                case.name,
+                radius / force
+            );
+        }
     }
 
     /// Item 4: the reactions at the clamped bore balance the applied loads: the lateral

@@ -69,7 +69,11 @@ pub fn boundary_crossings(
         // x(s) = cm + s (cb - ca) / 2 + s^2 (ca + cb - 2 cm) / 2 = value.
         let (a, b, c) = (0.5 * (ca + cb - 2.0 * cm), 0.5 * (cb - ca), cm - value);
         let mut roots = Vec::with_capacity(2);
-        if a.abs() < 1e-14 * (ca.abs() + cb.abs()) {
+        // Linear (or constant) along the edge: the scale includes the middle node, so an
+        // edge lying on the line `coordinate = 0` is not taken for a crossing of every
+        // value.
+        let scale = ca.abs().max(cm.abs()).max(cb.abs()).max(value.abs());
+        if a.abs() <= 1e-14 * scale {
             if b != 0.0 {
                 roots.push(-c / b);
             } else if c == 0.0 {
