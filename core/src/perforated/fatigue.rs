@@ -239,9 +239,17 @@ impl<'a> RimLocator<'a> {
                 let mut hi = [f64::NEG_INFINITY; 3];
                 for p in &x {
                     for d in 0..3 {
-                        lo[d] = lo[d].min(p[d] - 1e-6);
-                        hi[d] = hi[d].max(p[d] + 1e-6);
+                        lo[d] = lo[d].min(p[d]);
+                        hi[d] = hi[d].max(p[d]);
                     }
+                }
+                // A curved face bulges past its nodes' box (an arc through the x or y
+                // extreme of its circle between two nodes): padded by a tenth of the
+                // element's extent; the inverse map decides.
+                let pad = 0.1 * (0..3).map(|d| hi[d] - lo[d]).fold(0.0, f64::max) + 1e-6;
+                for d in 0..3 {
+                    lo[d] -= pad;
+                    hi[d] += pad;
                 }
                 (e, lo, hi)
             })
@@ -625,6 +633,75 @@ mod tests {
                     "case {case}, direction {d}: {applied} vs {reaction}"
                 );
             }
+        }
+    }
+
+    /// Every case at every position of a half-wheel sector (whose revolved faces pass the
+    /// circle's x and y extremes between their nodes) is placed, and its forces sum to
+    /// the case's loads with their moment about the wheel's centre.
+    #[test]
+    fn loads_are_placed_at_every_position_with_their_resultants() {
+        let base = BaseWheel::template(BaseWeb::Curved).unwrap();
+        // The thesis's curved-web best scheme: 2 sectors, whose start is set by the holes.
+        let scheme =
+            PerforationScheme::with_default_phases(&[(8, 0.22381, 0.0334), (14, 0.39852, 0.03414)]);
+        let mesh = crate::perforated::mesh::SolidMeshOptions::default();
+        let sector = sector_mesh(&base, &scheme, 2, &mesh).unwrap();
+        let config = FatigueConfig {
+            position_span_deg: 360.0,
+            ..FatigueConfig::default()
+        };
+        let loads = FatigueLoads::new(&sector, &base, 0.0, &config).unwrap();
+        assert_eq!(loads.positions.len(), 36);
+        let alpha = TAU / 2.0;
+        let outline = SectionOutline::new(&sector);
+        for (l, forces) in loads.loads.iter().enumerate() {
+            let case = &config.cases[l / loads.positions.len()];
+            let position = loads.positions[l % loads.positions.len()];
+            let (mut total, mut moment) = ([0.0; 3], 0.0);
+            for f in forces {
+                let (s, c) = (alpha * f64::from(f.copy)).sin_cos();
+                let p = sector.mesh.nodes[f.node];
+                let x = [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]];
+                let g = [
+                    c * f.force[0] - s * f.force[1],
+                    s * f.force[0] + c * f.force[1],
+                    f.force[2],
+                ];
+                for d in 0..3 {
+                    total[d] += g[d];
+                }
+                // About the axis in the load's plane: z f_radial - r f_z.
+                let radial = x[0] * position.cos() + x[1] * position.sin();
+                moment += x[2] * (g[0] * position.cos() + g[1] * position.sin()) - radial * g[2];
+            }
+            let mut expected_z = 0.0;
+            let mut expected_moment = 0.0;
+            for load in &case.loads {
+                let force = load.factor * config.half_axle_load;
+                let (z, r) = outline.load_point(load.point, 0.0, &base).unwrap();
+                match load.point {
+                    LoadPoint::Tread { .. } => expected_moment -= z * force,
+                    LoadPoint::FlangeFlank { .. } => {
+                        expected_z -= force;
+                        expected_moment += r * force;
+                    }
+                    LoadPoint::FlangeBack { .. } => {
+                        expected_z += force;
+                        expected_moment -= r * force;
+                    }
+                }
+            }
+            let radial = total[0] * position.cos() + total[1] * position.sin();
+            let tangential = -total[0] * position.sin() + total[1] * position.cos();
+            assert!((radial + 75e3).abs() < 10.0, "{}: {radial}", case.name);
+            assert!(tangential.abs() < 1.0, "{}: {tangential}", case.name);
+            assert!((total[2] - expected_z).abs() < 1e-6, "{}", case.name);
+            assert!(
+                (moment - expected_moment).abs() < 1e-3 * expected_moment.abs().max(1e3),
+                "{}: {moment} vs {expected_moment}",
+                case.name
+            );
         }
     }
 
