@@ -28,8 +28,9 @@ use super::modal::{HarmonicStatics, NodalForce};
 use super::surface::section_edges;
 use crate::fe::material::Material;
 use crate::fe::solid::{WEDGE_NODES, wedge_node_coordinates, wedge_point, wedge_shape_functions};
-use crate::wheel::fatigue::{FatigueConfig, LoadPoint, largest_eigenvalue};
-use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use crate::wheel::fatigue::{FatigueConfig, LoadPoint, load_crossing, stress_range};
+use crate::wheel::modal::quadratic_edge_crossings;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
@@ -151,70 +152,35 @@ impl SectionOutline {
     /// The points (z, r) where the outline crosses `coordinate(axis) = value` (axis 0:
     /// z, 1: r).
     fn crossings(&self, axis: usize, value: f64) -> Vec<(f64, f64)> {
-        let pick = |p: (f64, f64), a: usize| if a == 0 { p.0 } else { p.1 };
         let mut points = Vec::new();
         for edge in &self.edges {
-            let [c0, c1, c2] = edge.map(|p| pick(p, axis));
-            // c(s) = c1 + b s + a s^2 on s in [-1, 1].
-            let (a, b, c) = (0.5 * (c0 + c2) - c1, 0.5 * (c2 - c0), c1 - value);
-            let roots = if a.abs() < 1e-14 * (b.abs() + c.abs()).max(1e-300) {
-                if b == 0.0 { vec![] } else { vec![-c / b] }
-            } else {
-                let discriminant = b * b - 4.0 * a * c;
-                if discriminant < 0.0 {
-                    vec![]
-                } else {
-                    let q = -0.5 * (b + b.signum() * discriminant.sqrt());
-                    let mut r = vec![c / q];
-                    if q != 0.0 {
-                        r.push(q / a);
-                    }
-                    r
-                }
-            };
-            for s in roots {
-                if (-1.0 - 1e-9..=1.0 + 1e-9).contains(&s) {
-                    let w = [0.5 * s * (s - 1.0), 1.0 - s * s, 0.5 * s * (s + 1.0)];
-                    let z = (0..3).map(|i| w[i] * edge[i].0).sum();
-                    let r = (0..3).map(|i| w[i] * edge[i].1).sum();
-                    points.push((z, r));
-                }
+            let coordinates = edge.map(|p| if axis == 0 { p.0 } else { p.1 });
+            for s in quadratic_edge_crossings(coordinates, value) {
+                let w = [0.5 * s * (s - 1.0), 1.0 - s * s, 0.5 * s * (s + 1.0)];
+                let z = (0..3).map(|i| w[i] * edge[i].0).sum();
+                let r = (0..3).map(|i| w[i] * edge[i].1).sum();
+                points.push((z, r));
             }
         }
         points
     }
 
-    /// The section point of a load, `offset` along its coordinate (as the cross-section
-    /// check: z on the tread, r on the flange).
+    /// The section point of a load, `offset` along its coordinate (the cross-section
+    /// check's rule, `crate::wheel::fatigue::load_crossing`).
     fn load_point(
         &self,
         point: LoadPoint,
         offset: f64,
         base: &BaseWheel,
     ) -> Result<(f64, f64), String> {
-        let section = &base.section;
-        let found = match point {
-            // The outermost outline point at this z: the tread.
-            LoadPoint::Tread { z } => self
-                .crossings(0, z + offset)
-                .into_iter()
-                .max_by(|a, b| a.1.total_cmp(&b.1)),
-            // The flange's faces at this radius: the flank the larger z, the back the
-            // smaller.
-            LoadPoint::FlangeFlank { height } | LoadPoint::FlangeBack { height } => {
-                let flange = self
-                    .crossings(1, section.wheel_radius + height + offset)
-                    .into_iter()
-                    .filter(|p| p.0 < section.contact_point.0);
-                let by_z = |a: &(f64, f64), b: &(f64, f64)| a.0.total_cmp(&b.0);
-                if matches!(point, LoadPoint::FlangeFlank { .. }) {
-                    flange.max_by(by_z)
-                } else {
-                    flange.min_by(by_z)
-                }
-            }
-        };
-        found.ok_or_else(|| {
+        load_crossing(
+            point,
+            offset,
+            &base.section,
+            |axis, value| self.crossings(axis, value),
+            |&p| p,
+        )
+        .ok_or_else(|| {
             format!(
                 "fatigue load point {point:?} (offset {offset:+.4} m) is not on the section's outline"
             )
@@ -509,24 +475,10 @@ pub fn fatigue_check(
                 history.push(t / count as f64);
             }
         }
-        let mut best = (f64::NEG_INFINITY, 0);
-        for (k, t) in history.iter().enumerate() {
-            let largest = largest_eigenvalue(t);
-            if largest > best.0 {
-                best = (largest, k);
-            }
-        }
-        let eigen = SymmetricEigen::new(history[best.1]);
-        let i = eigen.eigenvalues.imax();
-        let direction = eigen.eigenvectors.column(i).into_owned();
-        let sigma_max = eigen.eigenvalues[i];
-        let sigma_min = history
-            .iter()
-            .map(|t| (direction.transpose() * t * direction)[(0, 0)])
-            .fold(f64::INFINITY, f64::min);
+        let (sigma_max, index, sigma_min) = stress_range(&history);
         let range = sigma_max - sigma_min;
         if critical.is_none_or(|c| range > c.range) {
-            let (copy, l) = (best.1 / fields, best.1 % fields);
+            let (copy, l) = (index / fields, index % fields);
             let p = mesh.nodes[node];
             let angle = p[1].atan2(p[0]) + alpha * copy as f64;
             critical = Some(CriticalPoint {

@@ -33,7 +33,9 @@ use super::mesh::SectorMesh;
 use crate::fe::material::Material;
 use crate::fe::solid::{WEDGE_DOFS, WEDGE_NODES, WedgeMatrices, wedge_matrices};
 use crate::numerics::block_lanczos::BlockLanczos;
-use crate::numerics::lanczos::{LanczosError, LanczosOptions, ShiftedPencil, SparsePencil};
+use crate::numerics::lanczos::{
+    Eigenpairs, LanczosError, LanczosOptions, ShiftedPencil, SparsePencil,
+};
 use crate::numerics::sparse::{CholeskyAnalysis, HermitianCholesky, SparseError, SymmetricPattern};
 use faer::c64;
 use std::f64::consts::{PI, TAU};
@@ -351,7 +353,7 @@ pub fn cyclic_modes_and_statics(
             },
         );
         // Every mode up to the limit, and one known to lie above it.
-        let pairs = if reduction.complex {
+        let (pairs, solved) = if reduction.complex {
             // Hermitian: factorized in complex arithmetic; the Lanczos run works on the
             // real form (a, b) of a + i b and finds each degenerate pair once.
             let (shifted, mass) = assemble(pattern, sector, &elements, &reduction, shift, |v| v);
@@ -368,45 +370,15 @@ pub fn cyclic_modes_and_statics(
             lanczos = lanczos.for_real_form(reduction.free_dofs);
             let pairs = lanczos.up_to(&pencil, limit, ESTIMATE_TOLERANCE, LANCZOS_BLOCK)?;
             timings.lanczos += solve.elapsed();
-            if !loads.is_empty() {
-                let statics_time = Instant::now();
-                let mut x = reduction.load_vectors(k, sector.sectors, loads);
-                let f = x.clone();
+            let solved = (!loads.is_empty()).then(|| {
+                let started = Instant::now();
+                let f = reduction.load_vectors(k, sector.sectors, loads);
+                let mut x = f.clone();
                 factor.solve_in_place(&mut x);
-                let n = reduction.free_dofs;
-                for (z, &lambda) in pairs.vectors.iter().zip(&pairs.values) {
-                    let scale = -shift / (lambda * (lambda - shift));
-                    for (u, f) in x.chunks_exact_mut(n).zip(f.chunks_exact(n)) {
-                        // z^H f with z = a + i b stored as (a, b).
-                        let mut dot = c64::new(0.0, 0.0);
-                        for i in 0..n {
-                            dot += c64::new(z[i], -z[n + i]) * f[i];
-                        }
-                        let c = dot * scale;
-                        for i in 0..n {
-                            u[i] += c64::new(z[i], z[n + i]) * c;
-                        }
-                    }
-                }
-                let displacements = x
-                    .chunks_exact(n)
-                    .map(|u| {
-                        let real_form: Vec<f64> = u
-                            .iter()
-                            .map(|v| v.re)
-                            .chain(u.iter().map(|v| v.im))
-                            .collect();
-                        expand(sector, &reduction, &real_form)
-                    })
-                    .collect();
-                statics.push(HarmonicStatics {
-                    harmonic: k,
-                    complex: true,
-                    displacements,
-                });
-                timings.statics += statics_time.elapsed();
-            }
-            pairs
+                timings.statics += started.elapsed();
+                (f, x)
+            });
+            (pairs, solved)
         } else {
             // Real: the phases are +-1, the imaginary parts zero.
             let (shifted, mass) = assemble(pattern, sector, &elements, &reduction, shift, |v| v.re);
@@ -422,39 +394,30 @@ pub fn cyclic_modes_and_statics(
             };
             let pairs = lanczos.up_to(&pencil, limit, ESTIMATE_TOLERANCE, LANCZOS_BLOCK)?;
             timings.lanczos += solve.elapsed();
-            if !loads.is_empty() {
-                let statics_time = Instant::now();
+            let solved = (!loads.is_empty()).then(|| {
+                let started = Instant::now();
                 // The phases are +-1 here: the loads are real.
-                let mut x: Vec<f64> = reduction
+                let f: Vec<c64> = reduction
                     .load_vectors(k, sector.sectors, loads)
                     .iter()
-                    .map(|v| v.re)
+                    .map(|v| c64::new(v.re, 0.0))
                     .collect();
-                let f = x.clone();
+                let mut x: Vec<f64> = f.iter().map(|v| v.re).collect();
                 factor.solve_in_place(&mut x);
-                let n = reduction.free_dofs;
-                for (z, &lambda) in pairs.vectors.iter().zip(&pairs.values) {
-                    let scale = -shift / (lambda * (lambda - shift));
-                    for (u, f) in x.chunks_exact_mut(n).zip(f.chunks_exact(n)) {
-                        let c = scale * z.iter().zip(f).map(|(a, b)| a * b).sum::<f64>();
-                        for (u, z) in u.iter_mut().zip(z) {
-                            *u += c * z;
-                        }
-                    }
-                }
-                let displacements = x
-                    .chunks_exact(n)
-                    .map(|u| expand(sector, &reduction, u))
-                    .collect();
-                statics.push(HarmonicStatics {
-                    harmonic: k,
-                    complex: false,
-                    displacements,
-                });
-                timings.statics += statics_time.elapsed();
-            }
-            pairs
+                timings.statics += started.elapsed();
+                (f, x.into_iter().map(|v| c64::new(v, 0.0)).collect())
+            });
+            (pairs, solved)
         };
+        if let Some((f, x)) = solved {
+            let started = Instant::now();
+            statics.push(HarmonicStatics {
+                harmonic: k,
+                complex: reduction.complex,
+                displacements: corrected_statics(sector, &reduction, &pairs, shift, &f, x),
+            });
+            timings.statics += started.elapsed();
+        }
         let (eigenvalues, kept, solves) = (pairs.values, &pairs.vectors, pairs.steps);
         let shapes = kept.iter().map(|v| expand(sector, &reduction, v)).collect();
         harmonics.push(HarmonicSolution {
@@ -473,6 +436,41 @@ pub fn cyclic_modes_and_statics(
         },
         statics,
     ))
+}
+
+/// The static fields from `x = A^-1 f` (load columns of the harmonic's unknowns,
+/// `A = K - shift M`): corrected to `K^-1 f` over the modes found (module documentation)
+/// and expanded to the sector's nodes.
+fn corrected_statics(
+    sector: &SectorMesh,
+    reduction: &Reduction,
+    pairs: &Eigenpairs,
+    shift: f64,
+    f: &[c64],
+    mut x: Vec<c64>,
+) -> Vec<Vec<f64>> {
+    let n = reduction.free_dofs;
+    // A mode as a complex vector: (a, b) stands for a + i b in a complex harmonic.
+    let mode = |z: &[f64], i: usize| c64::new(z[i], if reduction.complex { z[n + i] } else { 0.0 });
+    for (z, &lambda) in pairs.vectors.iter().zip(&pairs.values) {
+        let scale = -shift / (lambda * (lambda - shift));
+        for (u, f) in x.chunks_exact_mut(n).zip(f.chunks_exact(n)) {
+            let dot = (0..n).fold(c64::new(0.0, 0.0), |sum, i| sum + mode(z, i).conj() * f[i]);
+            let c = dot * scale;
+            for (i, u) in u.iter_mut().enumerate() {
+                *u += mode(z, i) * c;
+            }
+        }
+    }
+    x.chunks_exact(n)
+        .map(|u| {
+            let mut real_form: Vec<f64> = u.iter().map(|v| v.re).collect();
+            if reduction.complex {
+                real_form.extend(u.iter().map(|v| v.im));
+            }
+            expand(sector, reduction, &real_form)
+        })
+        .collect()
 }
 
 /// The shifted stiffness `K - shift M` and the mass of one harmonic on `pattern`, each

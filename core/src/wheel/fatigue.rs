@@ -23,6 +23,7 @@ use crate::field::FieldError;
 use crate::wheel::modal::{
     BoundaryProbe, Factorizations, ModalError, WheelModel, boundary_crossings,
 };
+use crate::wheel::section::WheelSection;
 use nalgebra::{Matrix3, SymmetricEigen};
 use serde::{Deserialize, Serialize};
 
@@ -318,30 +319,13 @@ fn patch_points(
         LoadPoint::FlangeBack { .. } => (2, 1.0),
     };
     for (w, o) in weights.iter().zip(offsets) {
-        let probe = match point {
-            // The outermost boundary point at this z: the tread.
-            LoadPoint::Tread { z } => boundary_crossings(model.mesh(), edges, 0, z + o * half)
-                .into_iter()
-                .max_by(|a, b| a.point.1.total_cmp(&b.point.1)),
-            // At this radius above the tread, the flange's faces (flange-side of the
-            // rolling circle): the flank has the larger z of the two, the back the smaller.
-            LoadPoint::FlangeFlank { height } | LoadPoint::FlangeBack { height } => {
-                let flange = boundary_crossings(
-                    model.mesh(),
-                    edges,
-                    1,
-                    section.wheel_radius + height + o * half,
-                )
-                .into_iter()
-                .filter(|p| p.point.0 < section.contact_point.0);
-                let by_z = |a: &BoundaryProbe, b: &BoundaryProbe| a.point.0.total_cmp(&b.point.0);
-                if matches!(point, LoadPoint::FlangeFlank { .. }) {
-                    flange.max_by(by_z)
-                } else {
-                    flange.min_by(by_z)
-                }
-            }
-        };
+        let probe = load_crossing(
+            point,
+            o * half,
+            section,
+            |axis, value| boundary_crossings(model.mesh(), edges, axis, value),
+            |p| p.point,
+        );
         let probe = probe.ok_or_else(|| {
             ModalError::Section(format!(
                 "fatigue load point {point:?} (offset {:+.4} m) is not on the section's boundary",
@@ -351,6 +335,57 @@ fn patch_points(
         points.push((*w, probe));
     }
     Ok(Patch { points, dof, sign })
+}
+
+/// The outline point a load acts at, `offset` along its coordinate (z on the tread, r on
+/// the flange), among the crossings `crossings(axis, value)` (axis 0: z, 1: r) of the
+/// section's outline, each at `at(crossing)` = (z, r): on the tread the outermost one at
+/// that z; on the flange, of its two faces at that radius (flange side of the contact
+/// point), the flank the larger z, the back the smaller.
+pub(crate) fn load_crossing<T>(
+    point: LoadPoint,
+    offset: f64,
+    section: &WheelSection,
+    crossings: impl Fn(usize, f64) -> Vec<T>,
+    at: impl Fn(&T) -> (f64, f64),
+) -> Option<T> {
+    match point {
+        LoadPoint::Tread { z } => crossings(0, z + offset)
+            .into_iter()
+            .max_by(|a, b| at(a).1.total_cmp(&at(b).1)),
+        LoadPoint::FlangeFlank { height } | LoadPoint::FlangeBack { height } => {
+            let flange = crossings(1, section.wheel_radius + height + offset)
+                .into_iter()
+                .filter(|p| at(p).0 < section.contact_point.0);
+            let by_z = |a: &T, b: &T| at(a).0.total_cmp(&at(b).0);
+            if matches!(point, LoadPoint::FlangeFlank { .. }) {
+                flange.max_by(by_z)
+            } else {
+                flange.min_by(by_z)
+            }
+        }
+    }
+}
+
+/// The criterion of Eq. 3.2 over a node's stress tensors (every case and position it
+/// sees): sigma_max, the largest principal stress, the index of its tensor, and
+/// sigma_min, the smallest normal stress in sigma_max's direction.
+pub(crate) fn stress_range(tensors: &[Matrix3<f64>]) -> (f64, usize, f64) {
+    let mut best = (f64::NEG_INFINITY, 0);
+    for (k, tensor) in tensors.iter().enumerate() {
+        let largest = largest_eigenvalue(tensor);
+        if largest > best.0 {
+            best = (largest, k);
+        }
+    }
+    let eigen = SymmetricEigen::new(tensors[best.1]);
+    let k = eigen.eigenvalues.imax();
+    let direction = eigen.eigenvectors.column(k).into_owned();
+    let sigma_min = tensors
+        .iter()
+        .map(|tensor| (direction.transpose() * tensor * direction)[(0, 0)])
+        .fold(f64::INFINITY, f64::min);
+    (eigen.eigenvalues[k], best.1, sigma_min)
 }
 
 /// Nodal stresses of harmonic `harmonic` from full displacement vectors (averaged over
@@ -495,22 +530,8 @@ pub fn fatigue_check(
                 tensors.push(tensor_at(case, w, a));
             }
         }
-        let mut best = (f64::NEG_INFINITY, 0);
-        for (k, tensor) in tensors.iter().enumerate() {
-            let largest = largest_eigenvalue(tensor);
-            if largest > best.0 {
-                best = (largest, k);
-            }
-        }
-        let (best_case, best_angle) = (best.1 / angles.len(), best.1 % angles.len());
-        let eigen = SymmetricEigen::new(tensors[best.1]);
-        let k = eigen.eigenvalues.imax();
-        let direction = eigen.eigenvectors.column(k).into_owned();
-        let sigma_max = eigen.eigenvalues[k];
-        let sigma_min = tensors
-            .iter()
-            .map(|tensor| (direction.transpose() * tensor * direction)[(0, 0)])
-            .fold(f64::INFINITY, f64::min);
+        let (sigma_max, index, sigma_min) = stress_range(&tensors);
+        let (best_case, best_angle) = (index / angles.len(), index % angles.len());
         let [z, r] = model.mesh().nodes[node];
         nodes.push(NodeRange {
             node,
@@ -543,7 +564,7 @@ pub fn fatigue_check(
 
 /// Largest eigenvalue of a symmetric 3x3 matrix (trigonometric solution of the
 /// characteristic cubic).
-pub(crate) fn largest_eigenvalue(m: &Matrix3<f64>) -> f64 {
+fn largest_eigenvalue(m: &Matrix3<f64>) -> f64 {
     let p1 = m[(0, 1)].powi(2) + m[(0, 2)].powi(2) + m[(1, 2)].powi(2);
     let q = (m[(0, 0)] + m[(1, 1)] + m[(2, 2)]) / 3.0;
     let p2 = (m[(0, 0)] - q).powi(2) + (m[(1, 1)] - q).powi(2) + (m[(2, 2)] - q).powi(2) + 2.0 * p1;
@@ -562,7 +583,7 @@ mod tests {
     use crate::geometry::Outline;
     use crate::mesh::ElementShape;
     use crate::wheel::modal::ModalOptions;
-    use crate::wheel::section::{WheelGenes, WheelSection, WheelTemplate};
+    use crate::wheel::section::{WheelGenes, WheelTemplate};
 
     #[test]
     fn closed_form_largest_eigenvalue_matches_the_eigen_decomposition() {

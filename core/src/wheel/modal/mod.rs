@@ -26,7 +26,7 @@ mod sweep;
 mod tests;
 
 pub use model::WheelModel;
-pub use probes::{BoundaryProbe, boundary_crossings};
+pub use probes::{BoundaryProbe, boundary_crossings, quadratic_edge_crossings};
 pub use sweep::{Factorizations, HarmonicModes, ModalSolution};
 
 use crate::field::FieldError;

@@ -65,39 +65,47 @@ pub fn boundary_crossings(
 ) -> Vec<BoundaryProbe> {
     let mut found = Vec::new();
     for &edge in edges {
-        let [ca, cm, cb] = edge.map(|i| mesh.nodes[i][axis]);
-        // x(s) = cm + s (cb - ca) / 2 + s^2 (ca + cb - 2 cm) / 2 = value.
-        let (a, b, c) = (0.5 * (ca + cb - 2.0 * cm), 0.5 * (cb - ca), cm - value);
-        let mut roots = Vec::with_capacity(2);
-        // Linear (or constant) along the edge: the scale includes the middle node, so an
-        // edge lying on the line `coordinate = 0` is not taken for a crossing of every
-        // value.
-        let scale = ca.abs().max(cm.abs()).max(cb.abs()).max(value.abs());
-        if a.abs() <= 1e-14 * scale {
-            if b != 0.0 {
-                roots.push(-c / b);
-            } else if c == 0.0 {
-                roots.extend([-1.0, 1.0]);
-            }
-        } else {
-            let disc = b * b - 4.0 * a * c;
-            if disc >= 0.0 {
-                let q = -0.5 * (b + b.signum() * disc.sqrt());
-                if q != 0.0 {
-                    roots.push(q / a);
-                    roots.push(c / q);
-                } else {
-                    roots.push(0.0);
-                }
-            }
-        }
-        for s in roots {
-            if (-1.0 - 1e-9..=1.0 + 1e-9).contains(&s) {
-                found.push(probe_on_edge(mesh, edge, s.clamp(-1.0, 1.0)));
-            }
+        let coordinates = edge.map(|i| mesh.nodes[i][axis]);
+        for s in quadratic_edge_crossings(coordinates, value) {
+            found.push(probe_on_edge(mesh, edge, s));
         }
     }
     found
+}
+
+/// The parameters s in [-1, 1] where a quadratic edge whose end, middle and end nodes
+/// have the coordinate values `[ca, cm, cb]` takes `value` (both ends when the edge lies
+/// on it).
+pub fn quadratic_edge_crossings([ca, cm, cb]: [f64; 3], value: f64) -> Vec<f64> {
+    // x(s) = cm + s (cb - ca) / 2 + s^2 (ca + cb - 2 cm) / 2 = value.
+    let (a, b, c) = (0.5 * (ca + cb - 2.0 * cm), 0.5 * (cb - ca), cm - value);
+    let mut roots = Vec::with_capacity(2);
+    // Linear (or constant) along the edge: the scale includes the middle node, so an
+    // edge lying on the line `coordinate = 0` is not taken for a crossing of every value.
+    let scale = ca.abs().max(cm.abs()).max(cb.abs()).max(value.abs());
+    if a.abs() <= 1e-14 * scale {
+        if b != 0.0 {
+            roots.push(-c / b);
+        } else if c == 0.0 {
+            roots.extend([-1.0, 1.0]);
+        }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            let q = -0.5 * (b + b.signum() * disc.sqrt());
+            if q != 0.0 {
+                roots.push(q / a);
+                roots.push(c / q);
+            } else {
+                roots.push(0.0);
+            }
+        }
+    }
+    roots
+        .into_iter()
+        .filter(|s| (-1.0 - 1e-9..=1.0 + 1e-9).contains(s))
+        .map(|s| s.clamp(-1.0, 1.0))
+        .collect()
 }
 
 /// The point of the inner (smallest z) face at radius `radius`.
