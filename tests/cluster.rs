@@ -168,6 +168,78 @@ fn external_workers_reproduce_the_embedded_run() {
 }
 
 #[test]
+fn status_shows_a_running_masters_workers_and_progress() {
+    let dir = scratch("status");
+    let port = free_port();
+    // Slow enough (0.1 s per design) that the run is still going when it is asked.
+    let config = write_config(
+        &dir,
+        "status",
+        &rastrigin_config(30.0).replace("cost_ms = 15", "cost_ms = 100"),
+    );
+    let run_dir = dir.join("status");
+    let mut master = start_master(
+        "master",
+        &config,
+        &run_dir,
+        "status-run",
+        0,
+        loopback(Some(port), &[]),
+        &dir,
+    );
+    let _w1 = start_worker("st-w1", loopback(None, &[port]), &["--slots", "2"], &dir);
+    let _w2 = start_worker("st-w2", loopback(None, &[port]), &[], &dir);
+    wait_for_generations(&mut master, &run_dir, 2, RUN_TIMEOUT);
+    let ask = |extra: &[&str]| {
+        let mut args: Vec<String> = vec!["status".into()];
+        args.extend(extra.iter().map(|s| s.to_string()));
+        args.extend(loopback(None, &[port]));
+        std::process::Command::new(binary("quietwheel-master"))
+            .args(&args)
+            .output()
+            .expect("status runs")
+    };
+    let answer = ask(&["status-run", "--json"]);
+    assert!(answer.status.success(), "{answer:?}");
+    let runs: serde_json::Value = serde_json::from_slice(&answer.stdout).expect("JSON");
+    let run = &runs[0];
+    assert_eq!(run["run_id"], "status-run");
+    assert_eq!(run["objective"], "rastrigin");
+    assert!(run["generation"].as_u64().unwrap() >= 2, "{run}");
+    assert_eq!(run["max_generations"], 12);
+    // Generation 0 alone evaluated 20 distinct designs.
+    assert!(run["evaluations"].as_u64().unwrap() >= 20, "{run}");
+    assert!(run["best"].as_f64().is_some(), "{run}");
+    let workers: Vec<&str> = run["workers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w["worker_id"].as_str().unwrap())
+        .collect();
+    assert_eq!(workers, ["st-w1", "st-w2"]);
+    let first = &run["workers"][0];
+    assert_eq!(first["slots"], 2);
+    assert!(first["evaluations"].as_u64().unwrap() > 0, "{first}");
+    let median = first["median_evaluation_ms"].as_f64().unwrap();
+    assert!((100.0..1000.0).contains(&median), "{first}");
+    // Every run on the network, as text.
+    let text = ask(&[]);
+    let text = String::from_utf8_lossy(&text.stdout).to_string();
+    assert!(
+        text.contains("run status-run: generation") && text.contains("st-w2"),
+        "{text}"
+    );
+    // No answer for a run nobody serves: exit status 1 and a hint.
+    let none = ask(&["no-such-run", "--wait-s", "0.5"]);
+    assert_eq!(none.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&none.stderr).contains("no master answered"));
+    // Asking did not disturb the run.
+    let status = master.wait(RUN_TIMEOUT);
+    assert!(status.success(), "{}", tail(&master.log_text(), 40));
+    assert_eq!(generations_done(&run_dir), 13);
+}
+
+#[test]
 fn a_worker_killed_mid_run_changes_nothing() {
     let dir = scratch("killed-worker");
     let port = free_port();

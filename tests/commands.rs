@@ -386,7 +386,49 @@ fn a_wheel_run_ends_with_its_report() {
         .replace("max_element_size = 0.014", "max_element_size = 0.02");
     std::fs::write(&config, text).unwrap();
     let run_dir = dir.join("run");
-    assert_success(&optimise_embedded(&config, &run_dir));
+    let run = optimise_embedded(&config, &run_dir);
+    assert_success(&run);
+    // The end of the run in names and units, beside the reference wheel.
+    let text = String::from_utf8_lossy(&run.stdout);
+    for expected in [
+        "best design (generation",
+        "x1",
+        "wheel radius at the rolling circle",
+        "dB(A)",
+        "against the reference wheel",
+        "mass_kg",
+        "fatigue_margin",
+        "report in",
+    ] {
+        assert!(text.contains(expected), "{expected:?} missing: {text}");
+    }
+    // The same as JSON, from the finished run (resume only reports).
+    let resumed = master(&[
+        "resume",
+        run_dir.to_str().unwrap(),
+        "--json",
+        "--no-multicast",
+    ]);
+    assert_success(&resumed);
+    let result: serde_json::Value = serde_json::from_slice(&resumed.stdout).expect("JSON");
+    let best = &result["best"];
+    assert_eq!(best["genes"][0]["name"], "x1");
+    assert_eq!(best["genes"][0]["unit"], "m");
+    let law = &best["quantities"][0];
+    assert_eq!(law["name"], "law_dba");
+    assert_eq!(law["unit"], "dB(A)");
+    assert_eq!(law["optimised"], true);
+    let (value, reference) = (
+        law["value"].as_f64().unwrap(),
+        law["reference"].as_f64().unwrap(),
+    );
+    assert!((law["difference"].as_f64().unwrap() - (value - reference)).abs() < 1e-12);
+    assert!(
+        best["mass_kg"].as_f64().is_some_and(|m| m > 150.0),
+        "{best}"
+    );
+    assert!(best["fatigue_margin"].as_f64().is_some(), "{best}");
+    assert!(result["report_dir"].as_str().unwrap().ends_with("report"));
     for file in [
         "convergence.svg",
         "correlation.svg",
@@ -401,6 +443,11 @@ fn a_wheel_run_ends_with_its_report() {
     }
     let summary = std::fs::read_to_string(run_dir.join("report/summary.md")).unwrap();
     assert!(summary.contains("| reference | 0.4500 |"), "{summary}");
+    // The report's reference wheel (its own noise computation) and the run's agree.
+    assert!(
+        summary.contains(&format!("| {reference:.2} | +0.00 |")),
+        "{reference}: {summary}"
+    );
     assert!(summary.contains("| best |"), "{summary}");
     // The report command rewrites it on demand.
     std::fs::remove_file(run_dir.join("report/summary.md")).unwrap();

@@ -13,6 +13,7 @@
 //! other workers are dropped (their credit still counts). Results are handed back ordered
 //! by job index, never by arrival, which keeps seeded runs reproducible.
 
+use crate::status::StatusBoard;
 use quietwheel_core::EvaluationConfig;
 use quietwheel_core::Outcome;
 use quietwheel_protocol::messages::{MAX_BATCH, genome_digest};
@@ -144,8 +145,11 @@ pub struct Dispatcher {
     stats: DispatchStats,
     /// When the last evaluated result arrived (or the current batch began).
     last_result: Instant,
+    /// What a status query sees.
+    board: StatusBoard,
     _subscribers: Vec<Subscriber<()>>,
     _queryable: Queryable<()>,
+    _status_queryable: Queryable<()>,
     _token: Option<LivelinessToken>,
 }
 
@@ -260,6 +264,20 @@ impl Dispatcher {
             .await
             .map_err(zerr("cannot declare the config queryable"))?;
 
+        // Status queries are answered from a snapshot of the board, off the run's task.
+        let board = StatusBoard::new(keys.run());
+        let shown = board.clone();
+        let status_queryable = session
+            .declare_queryable(keys.status())
+            .callback(move |query| {
+                let bytes = encode(&shown.snapshot());
+                if let Err(e) = query.reply(query.key_expr().clone(), bytes).wait() {
+                    debug!("cannot answer a status query: {e}");
+                }
+            })
+            .await
+            .map_err(zerr("cannot declare the status queryable"))?;
+
         let mut dispatcher = Self {
             session,
             keys,
@@ -269,8 +287,10 @@ impl Dispatcher {
             workers: HashMap::new(),
             stats: DispatchStats::default(),
             last_result: Instant::now(),
+            board,
             _subscribers: subscribers,
             _queryable: queryable,
+            _status_queryable: status_queryable,
             _token: None,
         };
         dispatcher.claim_run().await?;
@@ -319,6 +339,11 @@ impl Dispatcher {
 
     pub fn stats(&self) -> &DispatchStats {
         &self.stats
+    }
+
+    /// The run's status as status queries see it (the run loop adds its progress).
+    pub fn status_board(&self) -> &StatusBoard {
+        &self.board
     }
 
     /// Workers alive now.
@@ -417,6 +442,12 @@ impl Dispatcher {
                 last_liveness_scan = Instant::now();
             }
             BAD_MESSAGES.flush("bad messages");
+            let waiting = pending.len() as u64;
+            self.board.set_queue(
+                waiting,
+                remaining as u64 - waiting.min(remaining as u64),
+                &self.stats,
+            );
             if last_progress.elapsed() >= self.options.progress_every {
                 info!(
                     done = total - remaining,
@@ -427,6 +458,7 @@ impl Dispatcher {
                 last_progress = Instant::now();
             }
         }
+        self.board.set_queue(0, 0, &self.stats);
         let mut done: Vec<Completed> = slots.into_values().filter_map(|s| s.done).collect();
         done.sort_by_key(|c| (c.job.index, c.job.job_id));
         Ok(done)
@@ -485,6 +517,8 @@ impl Dispatcher {
         }
         for (worker, jobs) in batches {
             self.stats.assigned += jobs.len() as u64;
+            self.board
+                .set_outstanding(&worker, self.workers[&worker].assigned.len() as u32);
             let max_batch = self.workers[&worker]
                 .limits
                 .map_or(1, |l| l.max_batch as usize);
@@ -527,6 +561,7 @@ impl Dispatcher {
                         .filter(|j| slots.get(j).is_some_and(|s| s.done.is_none()))
                         .collect();
                     lost.sort_unstable();
+                    self.board.worker_left(&id);
                     info!(worker = %id, host = %worker.host, requeued = lost.len(), "worker left");
                     let mut completed = 0;
                     for job_id in lost.into_iter().rev() {
@@ -549,6 +584,8 @@ impl Dispatcher {
                     return 0;
                 }
                 info!(worker = %hello.worker_id, host = %hello.host, slots = hello.slots, max_batch = hello.max_batch, max_outstanding = hello.max_outstanding, version = %hello.software, "worker joined");
+                self.board
+                    .worker_joined(&hello.worker_id, &hello.host, hello.slots);
                 let worker = self.workers.entry(hello.worker_id).or_default();
                 worker.instance = Some(hello.instance);
                 worker.host = hello.host;
@@ -560,8 +597,10 @@ impl Dispatcher {
                 0
             }
             Event::Credit(credit) => {
-                let worker = self.workers.entry(credit.worker_id).or_default();
+                let worker = self.workers.entry(credit.worker_id.clone()).or_default();
                 worker.add_credit(credit.grant);
+                let holding = worker.assigned.len() as u32;
+                self.board.worker_seen(&credit.worker_id, holding);
                 0
             }
             Event::Started(notice) => {
@@ -591,6 +630,8 @@ impl Dispatcher {
         if let Some(worker) = self.workers.get_mut(&result.worker_id) {
             worker.add_credit(result.credit);
             worker.assigned.remove(&result.job_id);
+            self.board
+                .worker_seen(&result.worker_id, worker.assigned.len() as u32);
         } else if result.credit > 0 {
             // A result can overtake the token; keep its credit for when the token shows.
             let worker = self.workers.entry(result.worker_id.clone()).or_default();
@@ -679,6 +720,10 @@ impl Dispatcher {
             pending.retain(|&j| j != result.job_id);
         }
         slot.assigned = None;
+        self.board.worker_evaluated(
+            &result.worker_id,
+            result.timings.evaluation_us as f64 / 1000.0,
+        );
         let done = self.finish(
             result.job_id,
             outcome,
@@ -716,6 +761,7 @@ impl Dispatcher {
         on_complete(&completed);
         slot.done = Some(completed);
         self.stats.completed += 1;
+        self.board.count_evaluation();
         1
     }
 

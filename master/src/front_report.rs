@@ -13,7 +13,7 @@
 use crate::config::{RunConfig, Sense};
 use crate::nsga2::hypervolume_2d;
 use crate::plot::{LineChart, Series};
-use crate::store::{BestReport, FRONT, FRONTS, write_atomic};
+use crate::store::{BestDesign, BestReport, FRONT, FRONTS, write_atomic};
 use anyhow::{Context, Result, bail};
 use quietwheel_core::pipeline::wheel_section::WheelSectionEvaluator;
 use quietwheel_core::wheel::WheelGenes;
@@ -45,19 +45,20 @@ impl std::str::FromStr for Mark {
     }
 }
 
-/// An axis label with the unit of the objectives the wheel problems record.
-pub fn objective_label(name: &str) -> String {
-    match name {
-        "law_dba" => "L_A,W [dB(A)]".into(),
-        "lat_dba" => "L_A,T [dB(A)]".into(),
-        "lar_dba" => "L_A,R [dB(A)]".into(),
-        "lasl_dba" => "L_A,Sl [dB(A)]".into(),
-        "mass_kg" => "mass [kg]".into(),
-        "mean_frequency_hz" => "mean natural frequency [Hz]".into(),
-        "obj_nf" => "Obj_NF [1/Hz]".into(),
-        "fatigue_margin" => "fatigue margin".into(),
-        other => other.into(),
-    }
+/// The best feasible design of a finished run (its `best.json`).
+pub fn best_design(run_dir: &Path) -> Result<BestDesign> {
+    let path = run_dir.join("best.json");
+    let best: BestReport = serde_json::from_slice(
+        &std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?,
+    )
+    .with_context(|| format!("{} is damaged", path.display()))?;
+    best.best
+        .with_context(|| format!("{}: that run has no feasible best design", path.display()))
+}
+
+/// The genome of a finished run's best feasible design.
+pub fn best_genome(run_dir: &Path) -> Result<Vec<f64>> {
+    Ok(best_design(run_dir)?.genome)
 }
 
 /// A CSV file as named columns of numbers (blank or non-numeric cells as NaN).
@@ -168,13 +169,7 @@ pub fn write_front_report(
     }
     for mark in marks {
         let path = mark.run_dir.join("best.json");
-        let best: BestReport = serde_json::from_slice(
-            &std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?,
-        )
-        .with_context(|| format!("{} is damaged", path.display()))?;
-        let Some(best) = best.best else {
-            bail!("{}: that run has no feasible best design", path.display());
-        };
+        let best = best_design(&mark.run_dir)?;
         let values: Vec<f64> = names
             .iter()
             .map(|n| {
@@ -207,11 +202,11 @@ pub fn write_front_report(
     let chart = LineChart {
         title: format!(
             "First front: {} against {}",
-            objective_label(names[1]),
-            objective_label(names[0])
+            crate::units::short_label(names[1]),
+            crate::units::short_label(names[0])
         ),
-        x_label: objective_label(names[0]),
-        y_label: objective_label(names[1]),
+        x_label: crate::units::short_label(names[0]),
+        y_label: crate::units::short_label(names[1]),
         log_x: false,
         scatter: true,
         series,
@@ -275,7 +270,7 @@ pub fn write_front_report(
     );
     let picks = extremes_and_knee(&points, &names, &signs);
     let mut header = vec!["design".to_string()];
-    header.extend(names.iter().map(|n| objective_label(n)));
+    header.extend(names.iter().map(|n| crate::units::short_label(n)));
     header.extend(gene_names.iter().cloned());
     let _ = writeln!(summary, "| {} |", header.join(" | "));
     let _ = writeln!(summary, "|{}", "---|".repeat(header.len()));

@@ -19,6 +19,12 @@ use std::time::Duration;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Warnings and errors only, no progress bar (the results are still printed).
+    #[arg(long, short, global = true, conflicts_with = "verbose")]
+    quiet: bool,
+    /// Debug log lines besides the progress.
+    #[arg(long, short, global = true)]
+    verbose: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -36,6 +42,10 @@ enum Command {
     Resume(ResumeArgs),
     /// Check a run config and print it with all defaults filled in.
     Check(CheckArgs),
+    /// Ask running masters on the network how their runs stand: workers (id, host, slots,
+    /// evaluations, median evaluation time, last seen), queue and retries, generation,
+    /// best so far. Read-only: the run is not disturbed.
+    Status(StatusArgs),
     /// Print the embedded default run config.
     DefaultConfig,
     /// Benchmark the dispatch of trivial jobs through the workers on the network.
@@ -47,6 +57,11 @@ enum Command {
     Track(TrackArgs),
     /// Print the default track config (thesis Table 4.2).
     DefaultTrackConfig,
+    /// The thesis's track study (4.5, Tables 4.14-4.15, Figs. 4.28-4.29): the reference
+    /// wheel on UIC54 and an optimised wheel on the modified profile with four
+    /// foundations, deformable track; table_4_15.csv/.md beside the thesis's values, band
+    /// SWL of rail, sleeper and total per case (SVG), each case's noise report.
+    TrackStudy(TrackStudyArgs),
     /// Modal analysis of one wheel: mode table (CSV, JSON), 3D mode shapes (VTK) and
     /// receptances (CSV, SVG). The wheel is a genome (default: the thesis's reference)
     /// or an outline file with its landmarks.
@@ -78,15 +93,29 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let progress = quietwheel_master::progress::ProgressMode::detect(cli.quiet);
+    let runs = matches!(
+        cli.command,
+        Command::Optimise(_) | Command::Resume(_) | Command::ResponseSurface(_)
+    );
+    // A progress bar stands for the info lines of a run; RUST_LOG overrides all.
+    let filter = if cli.quiet {
+        "warn,zenoh=error"
+    } else if cli.verbose {
+        "debug,zenoh=info"
+    } else if runs && progress == quietwheel_master::progress::ProgressMode::Bar {
+        "warn,zenoh=warn"
+    } else {
+        "info,zenoh=warn"
+    };
     tracing_subscriber::fmt()
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| "info,zenoh=warn".into()),
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| filter.into()),
         )
         .with_writer(std::io::stderr)
         .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .init();
-    match run(cli.command) {
+    match run(cli.command, progress) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -103,17 +132,24 @@ fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
     Ok(tokio::runtime::Runtime::new()?)
 }
 
-fn run(command: Command) -> anyhow::Result<ExitCode> {
+fn run(
+    command: Command,
+    progress: quietwheel_master::progress::ProgressMode,
+) -> anyhow::Result<ExitCode> {
     match command {
         Command::DefaultConfig => {
             print!("{}", quietwheel_master::config::DEFAULT_CONFIG);
             Ok(ExitCode::SUCCESS)
         }
         Command::Check(args) => args.run(),
-        Command::Optimise(args) => args.run(),
-        Command::ResponseSurface(args) => args.run(),
+        Command::Status(args) => {
+            let rt = runtime()?;
+            rt.block_on(args.run())
+        }
+        Command::Optimise(args) => args.run(progress),
+        Command::ResponseSurface(args) => args.run(progress),
         Command::Report(args) => args.run(),
-        Command::Resume(args) => args.run(),
+        Command::Resume(args) => args.run(progress),
         Command::RailProfiles(args) => args.run(),
         Command::Modal(args) => args.run(),
         Command::PerforatedModal(args) => args.run(),
@@ -135,7 +171,8 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Track(args) => args.run(),
+        Command::Track(args) => args.run(progress),
+        Command::TrackStudy(args) => args.run(progress),
         Command::BenchDispatch(args) => {
             let rt = runtime()?;
             rt.block_on(bench::run(args))?;
@@ -205,15 +242,24 @@ impl GridArgs {
     }
 }
 
+/// How a run shows itself: progress while it goes, text or JSON at the end.
+#[derive(Clone, Copy, Debug)]
+struct RunOutput {
+    progress: quietwheel_master::progress::ProgressMode,
+    json: bool,
+}
+
 fn drive(
     mut optimisation: Optimisation,
     dir: &Path,
     network: &NetworkArgs,
     local_workers: Option<usize>,
+    output: RunOutput,
 ) -> anyhow::Result<ExitCode> {
     if optimisation.is_finished() {
-        return Ok(report(&optimisation.summary(), dir));
+        return Ok(report(&optimisation.summary(), dir, output.json));
     }
+    optimisation.show_progress(output.progress);
     let local = local_workers.unwrap_or_else(default_local_workers);
     let rt = runtime()?;
     let code = rt.block_on(async move {
@@ -239,7 +285,7 @@ fn drive(
         match outcome {
             Some(Ok(summary)) => {
                 tracing::debug!(?stats, "dispatch statistics");
-                Ok(report(&summary, dir))
+                Ok(report(&summary, dir, output.json))
             }
             Some(Err(e)) => Err(e),
             None => {
@@ -260,29 +306,30 @@ fn drive(
 /// Exit status of a run in which no design was feasible.
 const NO_FEASIBLE_DESIGN: u8 = 3;
 
-/// Prints the run's summary and writes its report; the exit status says whether a
-/// feasible design was found.
-fn report(summary: &Summary, dir: &Path) -> ExitCode {
+/// Writes the run's report and prints its result (names and units, or JSON with
+/// `json`); the exit status says whether a feasible design was found.
+fn report(summary: &Summary, dir: &Path, json: bool) -> ExitCode {
     // Figures and summary; a failure here loses nothing of the run.
     if let Err(e) = quietwheel_master::study_report::write_run_report(dir) {
         tracing::warn!("the run report could not be written: {e:#}");
     }
-    println!(
-        "run {} finished after {} generations ({:?}), {} designs evaluated",
-        summary.run_id, summary.generations, summary.stopped, summary.evaluations
-    );
-    match &summary.best {
-        None if !summary.front.is_empty() => print_front(summary),
-        Some(best) => {
-            println!(
-                "best objective {} (generation {})",
-                best.objective, best.generation
-            );
-            println!("best genome {:?}", best.genome);
+    match RunConfig::load(&dir.join("run.toml")) {
+        Ok(config) => {
+            let result = quietwheel_master::run_summary::RunResult::of(summary, &config, dir);
+            if json {
+                match serde_json::to_string_pretty(&result) {
+                    Ok(text) => println!("{text}"),
+                    Err(e) => tracing::warn!("the result could not be written as JSON: {e}"),
+                }
+            } else {
+                print!("{}", result.to_text());
+            }
         }
-        None => println!("no feasible design was found"),
+        Err(e) => {
+            tracing::warn!("the run's config could not be read back: {e:#}");
+            println!("results in {}", dir.display());
+        }
     }
-    println!("results in {}", dir.display());
     if summary.best.is_some() || !summary.front.is_empty() {
         return ExitCode::SUCCESS;
     }
@@ -296,43 +343,6 @@ fn report(summary: &Summary, dir: &Path) -> ExitCode {
         Err(e) => eprintln!("error: no design of the run was feasible ({e:#})"),
     }
     ExitCode::from(NO_FEASIBLE_DESIGN)
-}
-
-/// The first front of a multi-objective run: its size and up to 11 designs evenly spread
-/// along it (the extremes included); `front.csv` has all.
-fn print_front(summary: &Summary) {
-    let front = &summary.front;
-    println!(
-        "first front: {} feasible non-dominated designs (front.csv), sorted by {}:",
-        front.len(),
-        summary.sorted_by
-    );
-    let shown: Vec<usize> = if front.len() <= 11 {
-        (0..front.len()).collect()
-    } else {
-        let mut picks: Vec<usize> = (0..11).map(|k| k * (front.len() - 1) / 10).collect();
-        picks.dedup();
-        picks
-    };
-    let mut header: Vec<String> = summary.objectives.clone();
-    header.extend(summary.gene_names.iter().cloned());
-    println!("  {}", header.join("  "));
-    for &i in &shown {
-        let design = &front[i];
-        let mut row: Vec<String> = summary
-            .objectives
-            .iter()
-            .map(|name| {
-                design
-                    .objectives
-                    .iter()
-                    .find(|(n, _)| n == name)
-                    .map_or_else(String::new, |(_, v)| format!("{v:.6}"))
-            })
-            .collect();
-        row.extend(design.genome.iter().map(|g| format!("{g:.6}")));
-        println!("  {}", row.join("  "));
-    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -351,18 +361,22 @@ struct OptimiseArgs {
     /// In-process workers (default: one per core); 0 waits for external workers.
     #[arg(long)]
     local_workers: Option<usize>,
+    /// Print the result as JSON (best design with names and units, reference, paths).
+    #[arg(long)]
+    json: bool,
     #[command(flatten)]
     network: NetworkArgs,
 }
 
 impl OptimiseArgs {
-    fn run(self) -> anyhow::Result<ExitCode> {
+    fn run(self, progress: quietwheel_master::progress::ProgressMode) -> anyhow::Result<ExitCode> {
         let Self {
             config,
             run_dir,
             run_id,
             seed,
             local_workers,
+            json,
             network,
         } = self;
         let mut config = match &config {
@@ -386,7 +400,13 @@ impl OptimiseArgs {
         let dir = run_dir.unwrap_or_else(|| Path::new("runs").join(&run_id));
         let optimisation = Optimisation::create(config, &dir, &run_id)?;
         eprintln!("run {run_id} in {}", dir.display());
-        drive(optimisation, &dir, &network, local_workers)
+        drive(
+            optimisation,
+            &dir,
+            &network,
+            local_workers,
+            RunOutput { progress, json },
+        )
     }
 }
 
@@ -406,6 +426,9 @@ struct ResponseSurfaceArgs {
     /// Grid points per gene (thesis: 26).
     #[arg(long, default_value_t = 26)]
     points: usize,
+    /// Mark another run's best design on every surface, as LABEL=RUN_DIR (repeatable).
+    #[arg(long = "mark", value_name = "LABEL=RUN_DIR")]
+    extra_marks: Vec<quietwheel_master::front_report::Mark>,
     #[arg(long)]
     run_dir: Option<PathBuf>,
     /// In-process workers (default: one per core); 0 waits for external workers.
@@ -416,13 +439,14 @@ struct ResponseSurfaceArgs {
 }
 
 impl ResponseSurfaceArgs {
-    fn run(self) -> anyhow::Result<ExitCode> {
+    fn run(self, progress: quietwheel_master::progress::ProgressMode) -> anyhow::Result<ExitCode> {
         let Self {
             config,
             centre,
             from,
             pairs,
             points,
+            extra_marks,
             run_dir,
             local_workers,
             network,
@@ -512,9 +536,31 @@ impl ResponseSurfaceArgs {
             pairs.len(),
             dir.display()
         );
-        let code = drive(optimisation, &dir, &network, local_workers)?;
+        let output = RunOutput {
+            progress,
+            json: false,
+        };
+        let code = drive(optimisation, &dir, &network, local_workers, output)?;
         if code != ExitCode::SUCCESS {
             return Ok(code);
+        }
+        let mut marks = vec![quietwheel_master::surface::SurfaceMark {
+            label: match &from {
+                // The run's directory name, not its path: figures travel.
+                Some(run) => format!(
+                    "centre: best of {}",
+                    run.file_name()
+                        .map_or_else(|| run.display().to_string(), |n| n.display().to_string())
+                ),
+                None => "centre design".into(),
+            },
+            genome: centre.clone(),
+        }];
+        for mark in &extra_marks {
+            marks.push(quietwheel_master::surface::SurfaceMark {
+                label: mark.label.clone(),
+                genome: quietwheel_master::front_report::best_genome(&mark.run_dir)?,
+            });
         }
         let minima = quietwheel_master::surface::write_surfaces(
             &dir,
@@ -522,6 +568,7 @@ impl ResponseSurfaceArgs {
             &centre,
             &pairs,
             points,
+            &marks,
             &dir.join("surfaces"),
         )?;
         for m in &minima {
@@ -534,6 +581,137 @@ impl ResponseSurfaceArgs {
                 m.genome,
                 m.infeasible
             );
+        }
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+/// The all-parameter LAW-min best design of docs/results.md (seed 1), the track study's
+/// optimised wheel unless another is given.
+const LAW_MIN_FULL_BEST: [f64; 4] = [
+    0.4314058556575437,
+    0.04498791769707199,
+    0.09838436692760663,
+    -0.019678940626367658,
+];
+
+#[derive(clap::Args, Debug)]
+struct TrackStudyArgs {
+    /// The optimised wheel, genes x1,x2,x3,x4 (default: the all-parameter LAW-min best of
+    /// docs/results.md).
+    #[arg(long, conflicts_with = "from")]
+    genome: Option<String>,
+    /// Take the optimised wheel from a finished run's best design.
+    #[arg(long)]
+    from: Option<PathBuf>,
+    /// Wheel, modal, rolling and roughness options (TOML, as for `noise`); the track's
+    /// model, rail profile and foundation are set per case.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    #[arg(long, default_value = "track-study")]
+    out: PathBuf,
+}
+
+impl TrackStudyArgs {
+    fn run(self, progress: quietwheel_master::progress::ProgressMode) -> anyhow::Result<ExitCode> {
+        let genes = match (&self.genome, &self.from) {
+            (Some(text), _) => wheel_report::parse_genome(text)?,
+            (None, Some(dir)) => {
+                let genome = quietwheel_master::front_report::best_genome(dir)?;
+                quietwheel_core::wheel::WheelGenes::from_genome(&genome).map_err(|e| {
+                    ConfigError::Field(FieldError::new("--from", format!("{}: {e}", dir.display())))
+                })?
+            }
+            (None, None) => quietwheel_core::wheel::WheelGenes::from_genome(&LAW_MIN_FULL_BEST)
+                .map_err(|e| anyhow::anyhow!("the default wheel: {e}"))?,
+        };
+        let analysis = wheel_report::wheel_config_or_default(self.config.as_deref())?;
+        let results = quietwheel_master::track_study::write_track_study(
+            analysis.config(),
+            genes,
+            &self.out,
+            progress,
+        )?;
+        print!(
+            "{}",
+            std::fs::read_to_string(self.out.join("table_4_15.md")).unwrap_or_default()
+        );
+        println!(
+            "{} cases; tables, figures and each case's noise report in {}",
+            results.len(),
+            self.out.display()
+        );
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+#[derive(clap::Args, Debug)]
+struct StatusArgs {
+    /// The run id (default: every run whose master answers).
+    run: Option<String>,
+    /// How long to wait for answers [s].
+    #[arg(long, default_value_t = 3.0)]
+    wait_s: f64,
+    /// Print the answers as JSON.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    network: NetworkArgs,
+}
+
+impl StatusArgs {
+    async fn run(self) -> anyhow::Result<ExitCode> {
+        use quietwheel_protocol::{RunKeys, RunStatus, decode};
+        if !(self.wait_s.is_finite() && (0.1..=60.0).contains(&self.wait_s)) {
+            return Err(ConfigError::Field(FieldError::new(
+                "--wait-s",
+                format!("must lie between 0.1 and 60 s, got {}", self.wait_s),
+            ))
+            .into());
+        }
+        let key = match &self.run {
+            Some(run) => RunKeys::new(&self.network.prefix, run)
+                .map_err(|e| ConfigError::Field(FieldError::new("RUN", e.to_string())))?
+                .status(),
+            None => quietwheel_protocol::keys::all_run_status(&self.network.prefix),
+        };
+        self.network.zenoh_config().map_err(|e| {
+            ConfigError::Field(FieldError::new("network options", format!("{e:#}")))
+        })?;
+        let session = self.network.open().await?;
+        let replies = session
+            .get(&key)
+            .timeout(Duration::from_secs_f64(self.wait_s))
+            .await
+            .map_err(|e| anyhow::anyhow!("cannot query {key}: {e}"))?;
+        let mut answers: Vec<RunStatus> = Vec::new();
+        while let Ok(reply) = replies.recv_async().await {
+            let Ok(sample) = reply.result() else {
+                continue;
+            };
+            match decode::<RunStatus>(&sample.payload().to_bytes()) {
+                Ok(status) => answers.push(status),
+                Err(e) => {
+                    tracing::warn!(key = %sample.key_expr(), "dropping a malformed status answer: {e}")
+                }
+            }
+        }
+        session.close().await.ok();
+        answers.sort_by(|a, b| a.run_id.cmp(&b.run_id));
+        answers.dedup_by(|a, b| a.run_id == b.run_id);
+        if self.json {
+            println!("{}", serde_json::to_string_pretty(&answers)?);
+        } else {
+            for status in &answers {
+                print!("{}", quietwheel_master::status::status_text(status));
+            }
+        }
+        if answers.is_empty() {
+            eprintln!(
+                "no master answered on {key} within {} s (is the run going, and is this process on its network: --connect, --no-multicast, --prefix?)",
+                self.wait_s
+            );
+            return Ok(ExitCode::from(1));
         }
         Ok(ExitCode::SUCCESS)
     }
@@ -553,6 +731,15 @@ impl ReportArgs {
         let Self { run_dir, marks } = self;
         quietwheel_master::study_report::write_run_report_marking(&run_dir, &marks)?;
         println!("report in {}", run_dir.join("report").display());
+        // A response-surface sweep: its maps again, from their tables.
+        if run_dir.join("surfaces").is_dir() {
+            let config = RunConfig::load(&run_dir.join("run.toml"))?;
+            let drawn = quietwheel_master::surface::redraw_surfaces(&run_dir, &config)?;
+            println!(
+                "{drawn} response surfaces drawn in {}",
+                run_dir.join("surfaces").display()
+            );
+        }
         Ok(ExitCode::SUCCESS)
     }
 }
@@ -563,19 +750,29 @@ struct ResumeArgs {
     /// In-process workers (default: one per core); 0 waits for external workers.
     #[arg(long)]
     local_workers: Option<usize>,
+    /// Print the result as JSON.
+    #[arg(long)]
+    json: bool,
     #[command(flatten)]
     network: NetworkArgs,
 }
 
 impl ResumeArgs {
-    fn run(self) -> anyhow::Result<ExitCode> {
+    fn run(self, progress: quietwheel_master::progress::ProgressMode) -> anyhow::Result<ExitCode> {
         let Self {
             run_dir,
             local_workers,
+            json,
             network,
         } = self;
         let optimisation = Optimisation::resume(&run_dir)?;
-        drive(optimisation, &run_dir, &network, local_workers)
+        drive(
+            optimisation,
+            &run_dir,
+            &network,
+            local_workers,
+            RunOutput { progress, json },
+        )
     }
 }
 
@@ -610,7 +807,7 @@ struct TrackArgs {
 }
 
 impl TrackArgs {
-    fn run(self) -> anyhow::Result<ExitCode> {
+    fn run(self, progress: quietwheel_master::progress::ProgressMode) -> anyhow::Result<ExitCode> {
         let Self {
             config,
             out,
@@ -632,7 +829,7 @@ impl TrackArgs {
             config.validate().map_err(ConfigError::Field)?;
         }
         let grid = grid.frequencies()?;
-        track_report::write_track_report(&config, &grid, &out)?;
+        track_report::write_track_report(&config, &grid, &out, progress)?;
         println!("track receptances and decay rates in {}", out.display());
         Ok(ExitCode::SUCCESS)
     }
@@ -649,6 +846,9 @@ struct ModalArgs {
     /// Angular slices of the 3D mode-shape reconstruction.
     #[arg(long, default_value_t = 36)]
     vtk_slices: usize,
+    /// Print the results as JSON (the report's JSON files) instead of a line of text.
+    #[arg(long)]
+    json: bool,
 }
 
 impl ModalArgs {
@@ -658,6 +858,7 @@ impl ModalArgs {
             out,
             grid,
             vtk_slices,
+            json,
         } = self;
         if !(3..=720).contains(&vtk_slices) {
             return Err(ConfigError::Field(FieldError::new(
@@ -670,6 +871,10 @@ impl ModalArgs {
         let grid = grid.frequencies()?;
         let solution =
             wheel_report::write_modal_report(&section, &config, &grid, vtk_slices, &out)?;
+        if json {
+            quietwheel_master::run_summary::print_report_json(&out, &["modes.json"])?;
+            return Ok(ExitCode::SUCCESS);
+        }
         println!(
             "{} modes up to {:.1} Hz in {} ({:.0} ms)",
             solution.modes.iter().map(|m| m.multiplicity).sum::<usize>(),
@@ -687,13 +892,20 @@ struct FatigueArgs {
     wheel: WheelInput,
     #[arg(long, default_value = "fatigue")]
     out: PathBuf,
+    /// Print the results as JSON (the report's JSON files) instead of a line of text.
+    #[arg(long)]
+    json: bool,
 }
 
 impl FatigueArgs {
     fn run(self) -> anyhow::Result<ExitCode> {
-        let Self { wheel, out } = self;
+        let Self { wheel, out, json } = self;
         let (config, section) = wheel.load()?;
         let result = wheel_report::write_fatigue_report(&section, &config, &out)?;
+        if json {
+            quietwheel_master::run_summary::print_report_json(&out, &["fatigue.json"])?;
+            return Ok(ExitCode::SUCCESS);
+        }
         println!(
             "largest stress range {:.1} MPa (permissible {:.0} MPa): margin {:.3}, {}; report in {}",
             result.max_range / 1e6,
@@ -714,14 +926,26 @@ struct NoiseArgs {
     out: PathBuf,
     #[command(flatten)]
     grid: GridArgs,
+    /// Print the results as JSON (the report's JSON files) instead of a line of text.
+    #[arg(long)]
+    json: bool,
 }
 
 impl NoiseArgs {
     fn run(self) -> anyhow::Result<ExitCode> {
-        let Self { wheel, out, grid } = self;
+        let Self {
+            wheel,
+            out,
+            grid,
+            json,
+        } = self;
         let (config, section) = wheel.load()?;
         let grid = grid.frequencies()?;
         let noise = wheel_report::write_noise_report(&section, &config, &grid, &out)?;
+        if json {
+            quietwheel_master::run_summary::print_report_json(&out, &["noise.json"])?;
+            return Ok(ExitCode::SUCCESS);
+        }
         println!(
             "L_A,W = {:.2}, L_A,R = {:.2}, L_A,Sl = {:.2}, L_A,T = {:.2} dB(A); report in {}",
             noise.law,

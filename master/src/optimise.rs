@@ -14,6 +14,7 @@ use crate::config::{Algorithm, ConfigError, RunConfig, Sense, read_initial_popul
 use crate::dispatch::{Completed, Dispatcher};
 use crate::ga::{self, GaSettings, Score};
 use crate::nsga2::{self, Nsga2Settings, Standing};
+use crate::progress::{ProgressMode, RunProgress};
 use crate::rng::generation_rng;
 use crate::store::{
     BestDesign, Checkpoint, EvaluationRecord, FrontDesign, GenerationRecord, RunMeta, RunStore,
@@ -46,6 +47,8 @@ pub struct Optimisation {
     /// that first asked for it.
     cache: HashMap<Vec<u64>, (Outcome, u32)>,
     checkpoint: Checkpoint,
+    /// Progress shown while the run goes (none by default).
+    progress: Option<RunProgress>,
 }
 
 /// What a finished run reports.
@@ -174,6 +177,7 @@ impl Optimisation {
             store,
             cache,
             checkpoint,
+            progress: None,
         }
     }
 
@@ -209,6 +213,15 @@ impl Optimisation {
         }
     }
 
+    /// Shows progress as `mode` while the run goes.
+    pub fn show_progress(&mut self, mode: ProgressMode) {
+        self.progress = Some(RunProgress::new(
+            mode,
+            &self.config.run.objective,
+            self.config.ga.max_generations,
+        ));
+    }
+
     /// Runs generations until a stop criterion holds.
     pub async fn run(&mut self, dispatcher: &mut Dispatcher) -> Result<Summary> {
         let hash = dispatcher.publish_config(&self.config.evaluation());
@@ -217,6 +230,9 @@ impl Optimisation {
         }
         while self.checkpoint.stopped.is_none() {
             self.step(dispatcher).await?;
+        }
+        if let Some(progress) = &mut self.progress {
+            progress.finish();
         }
         Ok(self.summary())
     }
@@ -246,11 +262,25 @@ impl Optimisation {
             });
         }
 
-        let (store, cache, schema, names) = (
+        if let Some(progress) = &mut self.progress {
+            progress.generation_started(generation, jobs.len());
+        }
+        dispatcher.status_board().set_progress(
+            &self.config.run.objective,
+            generation,
+            self.config.ga.max_generations,
+            self.checkpoint.best.as_ref().map(|b| b.objective),
+            self.cache.len() as u64,
+        );
+        // The single-objective engine minimises one objective: its best so far is shown
+        // live (NSGA-II's progress shows the best of each scored generation only).
+        let live_objective = (self.config.ga.algorithm == Algorithm::Ga).then_some(self.objective);
+        let (store, cache, schema, names, progress) = (
             &mut self.store,
             &mut self.cache,
             &self.schema,
             &self.objective_names,
+            &mut self.progress,
         );
         let mut store_error = None;
         dispatcher
@@ -272,6 +302,15 @@ impl Optimisation {
                     && store_error.is_none()
                 {
                     store_error = Some(e);
+                }
+                if let Some(progress) = progress.as_mut() {
+                    let value = match (&outcome, live_objective) {
+                        (Outcome::Feasible { objectives, .. }, Some(k)) => {
+                            objectives.get(k).copied()
+                        }
+                        _ => None,
+                    };
+                    progress.evaluation_done(value);
                 }
                 cache.insert(
                     schema.design_key(&done.job.genome),
@@ -325,6 +364,9 @@ impl Optimisation {
         self.checkpoint.history.push(record);
         self.store.save_checkpoint(&self.checkpoint)?;
         let done = self.checkpoint.history.last().expect("just pushed");
+        if let Some(progress) = &mut self.progress {
+            progress.generation_done(done);
+        }
         info!(
             generation,
             best = ?done.best_objective,

@@ -53,6 +53,9 @@ pub struct PerforatedNoiseArgs {
     seed: Option<u64>,
     #[arg(long, default_value = "perforated-noise")]
     out: PathBuf,
+    /// Print the results as JSON (the report's JSON files) instead of a line of text.
+    #[arg(long)]
+    json: bool,
 }
 
 impl PerforatedNoiseArgs {
@@ -102,6 +105,10 @@ impl PerforatedNoiseArgs {
             dir,
             [modal_time, force_time, response_time],
         )?;
+        if self.json {
+            crate::run_summary::print_report_json(dir, &["noise.json", "modes.json"])?;
+            return Ok(ExitCode::SUCCESS);
+        }
         let dominant = noise.dominant_modes(3);
         println!(
             "L_A,W = {:.2} dB(A) ({} sectors, force {:.1} N rms); modes {}; report in {}; modal {:.1} s, force {:.1} s, response and sound power {:.2} s",

@@ -7,8 +7,11 @@
 //! (fatigue.json).
 
 use crate::config::ConfigError;
+use crate::plot::Swatch;
+use crate::plot::drawing::{Drawing, Shape};
 use crate::store::write_atomic;
 use anyhow::{Context, Result};
+use plotters::style::RGBColor;
 use quietwheel_core::FieldError;
 use quietwheel_core::fe::material::Material;
 use quietwheel_core::perforated::base::{BaseWeb, BaseWheel};
@@ -75,6 +78,9 @@ pub struct PerforatedModalArgs {
     compare_axisymmetric: Option<f64>,
     #[arg(long, default_value = "perforated-modal")]
     out: PathBuf,
+    /// Print the results as JSON (the report's JSON files) instead of a line of text.
+    #[arg(long)]
+    json: bool,
 }
 
 impl PerforatedModalArgs {
@@ -124,6 +130,10 @@ impl PerforatedModalArgs {
         write_fatigue(&fatigue, &config.fatigue, &self.out)?;
         if let Some(h) = self.compare_axisymmetric {
             compare_axisymmetric(&base, &material, &config, &modes, h, &self.out)?;
+        }
+        if self.json {
+            crate::run_summary::print_report_json(&self.out, &["modes.json", "fatigue.json"])?;
+            return Ok(ExitCode::SUCCESS);
         }
         let count: usize = modes.modes.iter().map(|m| if m.pair { 2 } else { 1 }).sum();
         println!(
@@ -458,89 +468,92 @@ fn wheel_vtk(
     out
 }
 
-/// The web's planform: band circles, holes, and the sector's sides.
+/// The web's planform to scale: wheel, web band (dashed), bore, holes and the sector's
+/// sides.
 fn planform_svg(base: &BaseWheel, full: &SectorMesh, modes: &PerforatedModes) -> String {
-    let size = 600.0;
-    let radius = base.section.wheel_radius;
-    let scale = 0.45 * size / radius;
-    let (cx, cy) = (0.5 * size, 0.5 * size);
-    let mut svg = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{size}\" height=\"{size}\" viewBox=\"0 0 {size} {size}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    let (steel, band, black, red) = (
+        RGBColor(217, 217, 217),
+        RGBColor(238, 238, 238),
+        RGBColor(0, 0, 0),
+        RGBColor(204, 0, 0),
     );
-    let circle = |svg: &mut String, r: f64, x: f64, y: f64, style: &str| {
-        let _ = writeln!(
-            svg,
-            "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"{:.2}\" {style}/>",
-            cx + scale * x,
-            cy - scale * y,
-            scale * r
-        );
-    };
-    circle(
-        &mut svg,
+    let ring = |radius: f64, fill: RGBColor, outline: RGBColor| Shape::Circle {
+        centre: (0.0, 0.0),
         radius,
-        0.0,
-        0.0,
-        "fill=\"#d9d9d9\" stroke=\"black\"",
-    );
-    circle(
-        &mut svg,
-        base.web_outer_radius,
-        0.0,
-        0.0,
-        "fill=\"#eeeeee\" stroke=\"#555\" stroke-dasharray=\"4 3\"",
-    );
-    circle(
-        &mut svg,
-        base.web_inner_radius,
-        0.0,
-        0.0,
-        "fill=\"#d9d9d9\" stroke=\"#555\" stroke-dasharray=\"4 3\"",
-    );
-    circle(
-        &mut svg,
-        base.section.bore_radius,
-        0.0,
-        0.0,
-        "fill=\"white\" stroke=\"black\"",
-    );
+        fill: Some((fill, 1.0)),
+        outline: Some((outline, 1)),
+    };
+    let dashed = |radius: f64| Shape::Line {
+        points: (0..=72)
+            .map(|k| {
+                let a = std::f64::consts::TAU * f64::from(k) / 72.0;
+                (radius * a.cos(), radius * a.sin())
+            })
+            .collect(),
+        colour: RGBColor(85, 85, 85),
+        width: 1,
+        dashed: true,
+    };
+    let mut shapes = vec![
+        ring(base.section.wheel_radius, steel, black),
+        ring(base.web_outer_radius, band, band),
+        dashed(base.web_outer_radius),
+        ring(base.web_inner_radius, steel, steel),
+        dashed(base.web_inner_radius),
+        ring(base.section.bore_radius, RGBColor(255, 255, 255), black),
+    ];
     for hole in &full.holes {
-        circle(
-            &mut svg,
-            hole.radius,
-            hole.centre.0,
-            hole.centre.1,
-            "fill=\"white\" stroke=\"black\"",
-        );
+        shapes.push(Shape::Circle {
+            centre: hole.centre,
+            radius: hole.radius,
+            fill: Some((RGBColor(255, 255, 255), 1.0)),
+            outline: Some((black, 1)),
+        });
     }
+    let mut legend = vec![
+        (
+            format!(
+                "web band {:.3}-{:.3} m",
+                base.web_inner_radius, base.web_outer_radius
+            ),
+            Swatch::Patch(band),
+        ),
+        (format!("{} holes", full.holes.len()), Swatch::Line(black)),
+    ];
     if modes.sector.sectors > 1 {
         for angle in [
             modes.sector.start_angle,
             modes.sector.start_angle + std::f64::consts::TAU / modes.sector.sectors as f64,
         ] {
             let (a, b) = (base.web_inner_radius, base.web_outer_radius);
-            let _ = writeln!(
-                svg,
-                "<line x1=\"{:.2}\" y1=\"{:.2}\" x2=\"{:.2}\" y2=\"{:.2}\" stroke=\"#c00\"/>",
-                cx + scale * a * angle.cos(),
-                cy - scale * a * angle.sin(),
-                cx + scale * b * angle.cos(),
-                cy - scale * b * angle.sin()
-            );
+            shapes.push(Shape::Line {
+                points: vec![
+                    (a * angle.cos(), a * angle.sin()),
+                    (b * angle.cos(), b * angle.sin()),
+                ],
+                colour: red,
+                width: 2,
+                dashed: false,
+            });
         }
+        legend.push((
+            format!("modelled sector, 1/{}", modes.sector.sectors),
+            Swatch::Line(red),
+        ));
     }
-    let _ = writeln!(
-        svg,
-        "<text x=\"10\" y=\"20\" font-size=\"13\">planform: web band {:.3}-{:.3} m (dashed), {} holes, sector of 1/{} (red)</text>\n</svg>",
-        base.web_inner_radius,
-        base.web_outer_radius,
-        full.holes.len(),
-        modes.sector.sectors
-    );
-    svg
+    Drawing {
+        title: "Perforated wheel: planform".into(),
+        x_label: "x [m]".into(),
+        y_label: "y [m]".into(),
+        shapes,
+        legend,
+        colour_bar: None,
+        plot_size: 560,
+    }
+    .to_svg()
 }
 
-/// The section (z right, r up) with the web band's radii.
+/// The section to scale with every radius of the base; the web band's in red.
 fn section_svg(base: &BaseWheel) -> String {
     let section = &base.section;
     let polygon = section.outline.polygon(0.001);
@@ -549,62 +562,56 @@ fn section_svg(base: &BaseWheel) -> String {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
             (a.min(p.0), b.max(p.0))
         });
-    let rmax = section.wheel_radius + 0.05;
-    let (width, height) = (560.0, 720.0);
-    let scale = (height - 40.0) / rmax;
-    let x = |z: f64| 20.0 + scale * (z - zmin);
-    let y = |r: f64| height - 20.0 - scale * r;
-    let points: Vec<String> = polygon
-        .iter()
-        .map(|p| format!("{:.2},{:.2}", x(p.0), y(p.1)))
-        .collect();
-    let mut svg = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" font-family=\"sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<polygon points=\"{}\" fill=\"#d9d9d9\" stroke=\"black\"/>\n",
-        points.join(" ")
+    let (grey, red, blue) = (
+        RGBColor(85, 85, 85),
+        RGBColor(204, 0, 0),
+        RGBColor(0, 102, 204),
     );
-    // Every radius of the base, labelled on the right; the web band's in red.
-    let label_x = x(zmax) + 16.0;
+    let mut shapes = vec![Shape::Polygon {
+        points: polygon,
+        fill: Some((RGBColor(217, 217, 217), 1.0)),
+        outline: Some((RGBColor(0, 0, 0), 1)),
+    }];
     let radii = [
-        (section.bore_radius, "bore", "#555"),
-        (section.hub_radius, "hub", "#555"),
-        (
-            base.web_inner_radius,
-            "web band from (hub fillet end)",
-            "#c00",
-        ),
-        (
-            base.web_outer_radius,
-            "web band to (rim fillet start)",
-            "#c00",
-        ),
-        (section.inner_tyre_radius, "inner tyre", "#555"),
-        (section.wheel_radius, "wheel (rolling circle)", "#555"),
+        (section.bore_radius, "bore", grey),
+        (section.hub_radius, "hub", grey),
+        (base.web_inner_radius, "web band from", red),
+        (base.web_outer_radius, "web band to", red),
+        (section.inner_tyre_radius, "inner tyre", grey),
+        (section.wheel_radius, "rolling circle", grey),
     ];
     for (r, name, colour) in radii {
-        let _ = writeln!(
-            svg,
-            "<line x1=\"{:.2}\" y1=\"{:.2}\" x2=\"{:.2}\" y2=\"{:.2}\" stroke=\"{colour}\" stroke-dasharray=\"4 3\"/>\n<text x=\"{label_x:.2}\" y=\"{:.2}\" font-size=\"11\" fill=\"{colour}\">r = {:.3} m {name}</text>",
-            x(zmin) - 10.0,
-            y(r),
-            x(zmax) + 10.0,
-            y(r),
-            y(r) + 4.0,
-            r
-        );
+        shapes.push(Shape::Line {
+            points: vec![(zmin - 0.01, r), (zmax + 0.01, r)],
+            colour,
+            width: 1,
+            dashed: true,
+        });
+        shapes.push(Shape::Text {
+            at: (zmax + 0.015, r + 0.008),
+            text: format!("{name} {r:.3} m"),
+            colour,
+        });
     }
-    let (cz, cr) = section.contact_point;
-    let _ = writeln!(
-        svg,
-        "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"3\" fill=\"#06c\"/>\n<text x=\"{:.2}\" y=\"{:.2}\" font-size=\"11\" fill=\"#06c\">contact point</text>",
-        x(cz),
-        y(cr),
-        x(cz) + 6.0,
-        y(cr) - 6.0
-    );
-    let _ = writeln!(
-        svg,
-        "<text x=\"10\" y=\"16\" font-size=\"12\">section (z across from the flange side, r up)</text>\n<text x=\"10\" y=\"32\" font-size=\"12\">tyre width {:.3} m, web width at the rim {:.3} m</text>\n</svg>",
-        section.tyre_width, section.web_width
-    );
-    svg
+    shapes.push(Shape::Marker {
+        at: section.contact_point,
+        colour: blue,
+        size: 4,
+    });
+    Drawing {
+        title: format!(
+            "Base section: tyre width {:.3} m, web width at the rim {:.3} m",
+            section.tyre_width, section.web_width
+        ),
+        x_label: "axial z from the flange side [m]".into(),
+        y_label: crate::wheel_report::RADIAL.into(),
+        shapes,
+        legend: vec![
+            ("web band radii".into(), Swatch::Line(red)),
+            ("contact point".into(), Swatch::Dot(blue)),
+        ],
+        colour_bar: None,
+        plot_size: 620,
+    }
+    .to_svg()
 }

@@ -8,7 +8,8 @@
 
 use crate::config::{Algorithm, RunConfig};
 use crate::front_report::{Mark, write_front_report};
-use crate::plot::{LineChart, Series, sections_svg};
+use crate::plot::drawing::sections_svg;
+use crate::plot::{LineChart, Series};
 use crate::store::write_atomic;
 use crate::wheel_report::swl_series;
 use anyhow::{Context, Result};
@@ -169,6 +170,8 @@ pub fn write_run_report_marking(run_dir: &Path, marks: &[Mark]) -> Result<()> {
                 "sections.svg",
                 sections_svg(
                     "Best design and reference wheel",
+                    crate::wheel_report::AXIAL,
+                    crate::wheel_report::RADIAL,
                     &[
                         ("reference", ref_section.outline.polygon(0.5e-3)),
                         ("best", best_section.outline.polygon(0.5e-3)),

@@ -3,8 +3,8 @@
 //! thesis, the LAW-min best design), evaluated through the same workers as an
 //! optimisation: all grids form the initial population of one run with
 //! `ga.max_generations = 0`, so dispatch, de-duplication, the run store and resume work
-//! unchanged. Afterwards each grid is written as a CSV table and an SVG map with its
-//! minimum marked.
+//! unchanged. Afterwards each grid is written as a CSV table and a filled contour map
+//! (SVG) with its minimum and the centre design marked.
 
 use crate::config::{ConfigError, RunConfig};
 use crate::store::write_atomic;
@@ -157,13 +157,14 @@ pub struct SurfaceMinimum {
 }
 
 /// Reads the sweep's evaluations and writes, for each pair, `surface_<a>_<b>.csv` and
-/// `.svg` into `out`, and `surfaces.csv` with the minima.
+/// `.svg` (with `marks` shown) into `out`, and `surfaces.csv` with the minima.
 pub fn write_surfaces(
     run_dir: &Path,
     config: &RunConfig,
     centre: &[f64],
     pairs: &[Pair],
     points: usize,
+    marks: &[SurfaceMark],
     out: &Path,
 ) -> Result<Vec<SurfaceMinimum>> {
     let mut reader = csv::Reader::from_path(run_dir.join("evaluations.csv"))
@@ -244,22 +245,21 @@ pub fn write_surfaces(
         }
         let stem = format!("surface_{}_{}", names[pair.a], names[pair.b]);
         write_atomic(out, &format!("{stem}.csv"), csv.as_bytes())?;
-        let (objective, genome) = best.unwrap_or((f64::NAN, centre.to_vec()));
         write_atomic(
             out,
             &format!("{stem}.svg"),
-            heat_map(
+            contour_map(
+                config,
                 &xa,
                 &xb,
                 &grid,
-                names[pair.a],
-                names[pair.b],
-                &config.run.objective,
-                &genome,
+                best.as_ref().map(|(v, g)| (*v, &g[..])),
+                marks,
                 pair,
             )
             .as_bytes(),
         )?;
+        let (objective, genome) = best.unwrap_or((f64::NAN, centre.to_vec()));
         let _ = write!(
             summary,
             "{},{},{objective:?},{infeasible}",
@@ -277,91 +277,181 @@ pub fn write_surfaces(
         });
     }
     write_atomic(out, "surfaces.csv", summary.as_bytes())?;
+    write_atomic(out, MARKS, marks_text(marks).as_bytes())?;
     Ok(minima)
 }
 
-/// A heat map of one grid (infeasible cells hatched grey), the minimum marked "M".
+/// The designs marked on the surfaces, beside them, so the maps can be drawn again.
+const MARKS: &str = "marks.csv";
+
+fn marks_text(marks: &[SurfaceMark]) -> String {
+    let mut text = String::from("label,genome\n");
+    for mark in marks {
+        let genome: Vec<String> = mark.genome.iter().map(|v| format!("{v:?}")).collect();
+        let _ = writeln!(
+            text,
+            "{},{}",
+            mark.label.replace(',', ";"),
+            genome.join(" ")
+        );
+    }
+    text
+}
+
+fn read_marks(text: &str, genes: usize) -> Vec<SurfaceMark> {
+    text.lines()
+        .skip(1)
+        .filter_map(|line| {
+            let (label, genome) = line.split_once(',')?;
+            let genome: Vec<f64> = genome
+                .split_whitespace()
+                .map(str::parse)
+                .collect::<Result<_, _>>()
+                .ok()?;
+            (genome.len() == genes).then(|| SurfaceMark {
+                label: label.to_string(),
+                genome,
+            })
+        })
+        .collect()
+}
+
+/// Draws the maps of a finished sweep again from its `surfaces/surface_<a>_<b>.csv`
+/// tables (the `report` command): the grid minimum and the marks written with them (none
+/// for sweeps written before the marks were kept). Returns how many maps were drawn.
+pub fn redraw_surfaces(run_dir: &Path, config: &RunConfig) -> Result<usize> {
+    let out = run_dir.join("surfaces");
+    let names: Vec<&str> = config.genes.iter().map(|g| g.name.as_str()).collect();
+    let marks = std::fs::read_to_string(out.join(MARKS))
+        .map(|text| read_marks(&text, names.len()))
+        .unwrap_or_default();
+    let mut drawn = 0;
+    for a in 0..names.len() {
+        for b in 0..names.len() {
+            let stem = format!("surface_{}_{}", names[a], names[b]);
+            let path = out.join(format!("{stem}.csv"));
+            if a == b || !path.is_file() {
+                continue;
+            }
+            let mut reader = csv::Reader::from_path(&path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            let mut rows: Vec<(f64, f64, Option<f64>)> = Vec::new();
+            for record in reader.records() {
+                let record = record?;
+                let number = |k: usize| -> Result<f64> {
+                    record
+                        .get(k)
+                        .context("a short row")?
+                        .parse::<f64>()
+                        .with_context(|| format!("{}: not a number", path.display()))
+                };
+                let value = record.get(2).and_then(|v| v.parse::<f64>().ok());
+                rows.push((number(0)?, number(1)?, value));
+            }
+            let values = |column: fn(&(f64, f64, Option<f64>)) -> f64| {
+                let mut v: Vec<f64> = rows.iter().map(column).collect();
+                v.sort_by(f64::total_cmp);
+                v.dedup();
+                v
+            };
+            let (xa, xb) = (values(|r| r.0), values(|r| r.1));
+            let mut grid = vec![vec![None; xb.len()]; xa.len()];
+            let mut best: Option<(f64, Vec<f64>)> = None;
+            let base = marks
+                .first()
+                .map_or_else(|| vec![f64::NAN; names.len()], |m| m.genome.clone());
+            for &(va, vb, value) in &rows {
+                let i = xa.partition_point(|x| *x < va);
+                let j = xb.partition_point(|x| *x < vb);
+                grid[i][j] = value;
+                if let Some(v) = value
+                    && best.as_ref().is_none_or(|(b, _)| v < *b)
+                {
+                    let mut genome = base.clone();
+                    genome[a] = va;
+                    genome[b] = vb;
+                    best = Some((v, genome));
+                }
+            }
+            let svg = contour_map(
+                config,
+                &xa,
+                &xb,
+                &grid,
+                best.as_ref().map(|(v, g)| (*v, &g[..])),
+                &marks,
+                &Pair { a, b },
+            );
+            write_atomic(&out, &format!("{stem}.svg"), svg.as_bytes())?;
+            drawn += 1;
+        }
+    }
+    Ok(drawn)
+}
+
+/// A design marked on every surface (projected onto each pair's genes).
+#[derive(Clone, Debug)]
+pub struct SurfaceMark {
+    pub label: String,
+    pub genome: Vec<f64>,
+}
+
+/// The filled contour map of one grid: contour lines, colour bar, infeasible designs
+/// grey and hatched, the grid minimum and the `marks` shown.
 #[allow(clippy::too_many_arguments)]
-fn heat_map(
+fn contour_map(
+    config: &RunConfig,
     xa: &[f64],
     xb: &[f64],
     grid: &[Vec<Option<f64>>],
-    name_a: &str,
-    name_b: &str,
-    objective: &str,
-    minimum: &[f64],
+    minimum: Option<(f64, &[f64])>,
+    marks: &[SurfaceMark],
     pair: &Pair,
 ) -> String {
-    let values: Vec<f64> = grid.iter().flatten().flatten().copied().collect();
-    let (lo, hi) = values
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
-            (l.min(v), h.max(v))
+    use crate::plot::contour::{ContourMap, Mark};
+    use plotters::style::RGBColor;
+    let problem = config.evaluation().problem;
+    let (name_a, name_b) = (&config.genes[pair.a].name, &config.genes[pair.b].name);
+    let objective = &config.run.objective;
+    let mut shown = Vec::new();
+    if let Some((value, genome)) = minimum {
+        shown.push(Mark {
+            label: format!(
+                "grid minimum {value:.2} at ({:.4}, {:.4})",
+                genome[pair.a], genome[pair.b]
+            ),
+            at: (genome[pair.a], genome[pair.b]),
+            colour: RGBColor(214, 39, 40),
         });
-    let span = if hi > lo { hi - lo } else { 1.0 };
-    let (left, top, size) = (70.0, 40.0, 440.0);
-    let (na, nb) = (xa.len(), xb.len());
-    let (cw, ch) = (size / na as f64, size / nb as f64);
-    let mut svg = String::new();
-    let _ = writeln!(
-        svg,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="700" height="540" viewBox="0 0 700 540" font-family="sans-serif" font-size="12"><rect width="100%" height="100%" fill="white"/>"#
-    );
-    let _ = writeln!(
-        svg,
-        r#"<text x="{left}" y="24" font-size="15">Response surface of {objective}: {name_a} and {name_b}</text>"#
-    );
-    for (i, row) in grid.iter().enumerate() {
-        for (j, cell) in row.iter().enumerate() {
-            let fill = match cell {
-                Some(v) => {
-                    let t = (v - lo) / span;
-                    let r = (40.0 + 215.0 * t) as u8;
-                    let b = (255.0 - 215.0 * t) as u8;
-                    format!(
-                        "rgb({r},{},{b})",
-                        (80.0 + 80.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8
-                    )
-                }
-                None => "rgb(200,200,200)".into(),
-            };
-            let _ = writeln!(
-                svg,
-                r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{fill}"/>"#,
-                left + i as f64 * cw,
-                top + size - (j + 1) as f64 * ch,
-                cw + 0.3,
-                ch + 0.3
-            );
-        }
     }
-    let (ma, mb) = (minimum[pair.a], minimum[pair.b]);
-    let fx = |v: f64| left + (v - xa[0]) / (xa[na - 1] - xa[0]) * (size - cw) + 0.5 * cw;
-    let fy = |v: f64| top + size - (v - xb[0]) / (xb[nb - 1] - xb[0]) * (size - ch) - 0.5 * ch;
-    let _ = writeln!(
-        svg,
-        r#"<text x="{:.1}" y="{:.1}" font-size="16" font-weight="bold" text-anchor="middle" dominant-baseline="middle">M</text>"#,
-        fx(ma),
-        fy(mb)
-    );
-    let _ = writeln!(
-        svg,
-        r#"<text x="{:.0}" y="{:.0}" text-anchor="middle">{name_a}: {:.4} to {:.4}</text><text x="20" y="{:.0}" transform="rotate(-90 20 {:.0})" text-anchor="middle">{name_b}: {:.4} to {:.4}</text>"#,
-        left + 0.5 * size,
-        top + size + 30.0,
-        xa[0],
-        xa[na - 1],
-        top + 0.5 * size,
-        top + 0.5 * size,
-        xb[0],
-        xb[nb - 1]
-    );
-    let _ = writeln!(
-        svg,
-        r#"<text x="540" y="80">blue: {lo:.3}</text><text x="540" y="100">red: {hi:.3}</text><text x="540" y="120">grey: infeasible</text><text x="540" y="140">M: minimum</text>"#
-    );
-    svg.push_str("</svg>\n");
-    svg
+    for (k, mark) in marks.iter().enumerate() {
+        shown.push(Mark {
+            label: format!(
+                "{} ({:.4}, {:.4})",
+                mark.label, mark.genome[pair.a], mark.genome[pair.b]
+            ),
+            at: (mark.genome[pair.a], mark.genome[pair.b]),
+            colour: [
+                RGBColor(0, 0, 0),
+                RGBColor(255, 127, 14),
+                RGBColor(227, 119, 194),
+            ][k % 3],
+        });
+    }
+    ContourMap {
+        title: format!(
+            "{}: response surface over {name_a} and {name_b}",
+            crate::units::short_label(objective)
+        ),
+        x_label: crate::units::gene(&problem, name_a).axis(name_a),
+        y_label: crate::units::gene(&problem, name_b).axis(name_b),
+        value_label: crate::units::short_label(objective),
+        xs: xa.to_vec(),
+        ys: xb.to_vec(),
+        values: grid.to_vec(),
+        marks: shown,
+    }
+    .to_svg()
 }
 
 #[cfg(test)]
@@ -402,5 +492,18 @@ mod tests {
             .is_err()
         );
         assert!(sweep_config(&base, &centre, &pairs, 1, Path::new("g")).is_err());
+    }
+
+    #[test]
+    fn marks_are_kept_beside_the_surfaces() {
+        let marks = vec![SurfaceMark {
+            label: "centre: best of runs/a,b".into(),
+            genome: vec![0.45, 0.0427, 0.0681, 0.03],
+        }];
+        let back = read_marks(&marks_text(&marks), 4);
+        assert_eq!(back.len(), 1);
+        assert_eq!(back[0].genome, marks[0].genome);
+        assert_eq!(back[0].label, "centre: best of runs/a;b");
+        assert!(read_marks(&marks_text(&marks), 3).is_empty());
     }
 }

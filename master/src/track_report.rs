@@ -4,6 +4,7 @@
 
 use crate::config::ConfigError;
 use crate::plot::{LineChart, Series};
+use crate::progress::{ProgressMode, StepProgress};
 use crate::store::write_atomic;
 use anyhow::{Context, Result};
 use quietwheel_core::FieldError;
@@ -87,7 +88,13 @@ pub fn write_rail_profiles(dir: &Path) -> Result<()> {
     write_atomic(
         dir,
         "rail_profiles.svg",
-        crate::plot::sections_svg("Rail profiles", &drawn).as_bytes(),
+        crate::plot::drawing::sections_svg(
+            "Rail profiles",
+            "lateral y [m]",
+            "height z above the foot [m]",
+            &drawn,
+        )
+        .as_bytes(),
     )?;
     Ok(())
 }
@@ -104,12 +111,21 @@ fn compute_track_table(config: &TrackConfig, grid: &[f64]) -> Result<Arc<TrackTa
     })
 }
 
-/// Computes the track on `grid` and writes the report into `dir`.
+/// Computes the track on `grid` and writes the report into `dir`, showing `progress`
+/// (the table, then each band of the deformable model's wave table).
 pub fn write_track_report(
     config: &TrackConfig,
     grid: &[f64],
     dir: &Path,
+    progress: ProgressMode,
 ) -> Result<Arc<TrackTable>> {
+    let bands = if config.model == TrackModel::Deformable {
+        wave_table_bands(grid).count()
+    } else {
+        0
+    };
+    let mut steps = StepProgress::new(progress, "track", 1 + bands);
+    steps.step("track table (receptances, radiation)");
     let table = compute_track_table(config, grid)?;
     let model = match config.model {
         TrackModel::Timoshenko => "Timoshenko beam",
@@ -210,9 +226,16 @@ pub fn write_track_report(
     };
     write_atomic(dir, "track_decay.svg", decay_chart.to_svg().as_bytes())?;
     if config.model == TrackModel::Deformable {
-        write_wave_table(config, grid, dir)?;
+        write_wave_table(config, grid, dir, &mut steps)?;
     }
     Ok(table)
+}
+
+/// The one-third-octave band centres inside `grid` (the wave table's rows).
+fn wave_table_bands(grid: &[f64]) -> impl Iterator<Item = f64> + '_ {
+    (0..=50)
+        .map(|band| 10f64.powf(f64::from(band) / 10.0))
+        .filter(|centre| *centre >= grid[0] && *centre <= grid[grid.len() - 1])
 }
 
 /// Waves kept in the per-band wave table, least decaying first.
@@ -223,7 +246,12 @@ const WAVES_PER_BAND: usize = 12;
 /// receptances (the beam's degree of freedom) beside the Timoshenko beam's and the
 /// lateral-torsional beam's; and the head's lateral motion (receptance, twist) beside the
 /// lateral-torsional beam's.
-fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()> {
+fn write_wave_table(
+    config: &TrackConfig,
+    grid: &[f64],
+    dir: &Path,
+    steps: &mut StepProgress,
+) -> Result<()> {
     use quietwheel_core::track::deformable::DeformableTrack;
     use quietwheel_core::track::lateral_torsional::{LateralTorsionalBeam, LateralTorsionalError};
     use quietwheel_core::track::timoshenko::TimoshenkoTrack;
@@ -235,7 +263,6 @@ fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()
     let mut twist_csv = String::from(
         "band_centre_hz,head_lateral_db,lateral_torsional_head_lateral_db,timoshenko_lateral_db,twist_db_re_1_rad_per_n,lateral_torsional_twist_db_re_1_rad_per_n\n",
     );
-    let (min, max) = (grid[0], grid[grid.len() - 1]);
     let outline = config.rail_section()?;
     let model = DeformableTrack::new(config, &outline, &config.deformable)?;
     // The comparison needs a section symmetric about a vertical axis; for any other it is
@@ -254,11 +281,8 @@ fn write_wave_table(config: &TrackConfig, grid: &[f64], dir: &Path) -> Result<()
     let mut csv = String::from(
         "band_centre_hz,wave,wavenumber_re_rad_per_m,wavenumber_im_rad_per_m,decay_db_per_m,vertical_amplitude_m_per_n,lateral_amplitude_m_per_n\n",
     );
-    for band in 0..=50 {
-        let centre = 10f64.powf(f64::from(band) / 10.0);
-        if centre < min || centre > max {
-            continue;
-        }
+    for centre in wave_table_bands(grid) {
+        steps.step(&format!("waves at {centre:.0} Hz"));
         let waves = model.solve(centre)?;
         let section = model.section_receptance(centre)?;
         let point = beam.receptance(centre);
@@ -365,7 +389,8 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("qw-track-report-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let grid = frequency_grid(50.0, 5000.0, 50.0).unwrap();
-        let table = write_track_report(&TrackConfig::default(), &grid, &dir).unwrap();
+        let table =
+            write_track_report(&TrackConfig::default(), &grid, &dir, ProgressMode::Hidden).unwrap();
         let csv = std::fs::read_to_string(dir.join("track_receptance.csv")).unwrap();
         assert_eq!(csv.lines().count(), grid.len() + 1);
         let first: Vec<f64> = csv
@@ -402,7 +427,7 @@ mod tests {
             ..TrackConfig::default()
         };
         let grid = frequency_grid(100.0, 300.0, 100.0).unwrap();
-        write_track_report(&config, &grid, &dir).unwrap();
+        write_track_report(&config, &grid, &dir, ProgressMode::Hidden).unwrap();
         assert!(dir.join("track_waves.csv").is_file());
         assert!(!dir.join("track_lateral_twist.csv").exists());
         let section = std::fs::read_to_string(dir.join("track_section_receptance.csv")).unwrap();
@@ -434,7 +459,8 @@ mod tests {
     fn grid_past_the_validity_limit_is_refused() {
         let dir = std::env::temp_dir().join(format!("qw-track-limit-{}", std::process::id()));
         let grid = frequency_grid(50.0, 8000.0, 50.0).unwrap();
-        let err = write_track_report(&TrackConfig::default(), &grid, &dir).unwrap_err();
+        let err = write_track_report(&TrackConfig::default(), &grid, &dir, ProgressMode::Hidden)
+            .unwrap_err();
         assert!(err.to_string().contains("not valid"), "{err}");
     }
 }

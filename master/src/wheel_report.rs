@@ -154,8 +154,10 @@ pub fn write_modal_report(
     write_atomic(
         dir,
         "section.svg",
-        crate::plot::sections_svg(
+        crate::plot::drawing::sections_svg(
             "Wheel cross-section",
+            AXIAL,
+            RADIAL,
             &[("section", section.outline.polygon(0.5e-3))],
         )
         .as_bytes(),
@@ -192,6 +194,10 @@ ring1_axial,ring2_axial,ring3_axial,ring4_axial,ring5_axial,ring6_axial\n",
     }
     csv
 }
+
+/// Axis descriptions of drawings of a wheel section.
+pub const AXIAL: &str = "axial z [m]";
+pub const RADIAL: &str = "radius r [m]";
 
 const DIRECTIONS: [&str; 3] = ["radial", "axial", "circumferential"];
 
@@ -436,8 +442,10 @@ pub fn write_wheel_sections(template: &WheelTemplate, dir: &Path) -> Result<()> 
     write_atomic(
         dir,
         "wheel_sections.svg",
-        crate::plot::sections_svg(
-            "Wheel sections: reference and Table 3.2 bounds (z axial, r radial)",
+        crate::plot::drawing::sections_svg(
+            "Wheel sections: reference and Table 3.2 bounds",
+            AXIAL,
+            RADIAL,
             &drawn,
         )
         .as_bytes(),
@@ -516,114 +524,65 @@ fn node_ranges(model: &WheelModel, result: &FatigueResult) -> Vec<f64> {
     range
 }
 
-/// Colour of a value in [0, 1]: blue, cyan, green, yellow, red.
-fn colour(t: f64) -> String {
-    let t = t.clamp(0.0, 1.0);
-    let stops = [
-        (0.0, (49, 54, 149)),
-        (0.25, (69, 117, 180)),
-        (0.5, (116, 173, 209)),
-        (0.75, (244, 109, 67)),
-        (1.0, (165, 0, 38)),
-    ];
-    for pair in stops.windows(2) {
-        let ((t0, c0), (t1, c1)) = (pair[0], pair[1]);
-        if t <= t1 {
-            let f = (t - t0) / (t1 - t0);
-            let mix = |a: i32, b: i32| (f64::from(a) + f * f64::from(b - a)).round() as i32;
-            return format!(
-                "rgb({},{},{})",
-                mix(c0.0, c1.0),
-                mix(c0.1, c1.1),
-                mix(c0.2, c1.2)
-            );
-        }
-    }
-    "rgb(165,0,38)".into()
-}
-
-/// The section's elements coloured by the stress range (grey outside the web), with the
-/// critical node marked.
+/// The section's elements coloured by the stress range in bands of a colour bar (grey
+/// outside the evaluated web), with the critical node marked.
 fn stress_map_svg(model: &WheelModel, result: &FatigueResult) -> String {
+    use crate::plot::Swatch;
+    use crate::plot::contour::ColourBar;
+    use crate::plot::drawing::{Drawing, Shape};
+    use plotters::style::RGBColor;
     let mesh = model.mesh();
     let range = node_ranges(model, result);
-    let (mut z0, mut z1, mut r0, mut r1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
+    let bar = ColourBar::nice(
+        "range [MPa]",
+        0.0,
+        result.max_range.max(f64::MIN_POSITIVE) / 1e6,
+        14,
     );
-    for &[z, r] in &mesh.nodes {
-        z0 = z0.min(z);
-        z1 = z1.max(z);
-        r0 = r0.min(r);
-        r1 = r1.max(r);
+    let grey = RGBColor(215, 215, 215);
+    let mut shapes: Vec<Shape> = mesh
+        .elements
+        .iter()
+        .map(|el| {
+            let values: Vec<f64> = el.corners().iter().map(|&i| range[i]).collect();
+            let fill = if values.iter().all(|v| v.is_finite()) {
+                bar.colour(values.iter().sum::<f64>() / values.len() as f64 / 1e6)
+            } else {
+                grey
+            };
+            Shape::Polygon {
+                points: el
+                    .corners()
+                    .iter()
+                    .map(|&i| (mesh.nodes[i][0], mesh.nodes[i][1]))
+                    .collect(),
+                fill: Some((fill, 1.0)),
+                outline: Some((fill, 1)),
+            }
+        })
+        .collect();
+    shapes.push(Shape::Marker {
+        at: result.critical.point,
+        colour: RGBColor(0, 0, 0),
+        size: 7,
+    });
+    Drawing {
+        title: format!(
+            "EN 13979-1 stress range: max {:.1} MPa, margin {:.3}",
+            result.max_range / 1e6,
+            result.margin
+        ),
+        x_label: AXIAL.into(),
+        y_label: RADIAL.into(),
+        shapes,
+        legend: vec![
+            ("not evaluated".into(), Swatch::Patch(grey)),
+            ("critical node".into(), Swatch::Dot(RGBColor(0, 0, 0))),
+        ],
+        colour_bar: Some(bar),
+        plot_size: 560,
     }
-    let scale = 560.0 / (r1 - r0).max(z1 - z0);
-    let (margin, legend) = (40.0, 180.0);
-    let width = (z1 - z0) * scale + 2.0 * margin + legend;
-    let height = (r1 - r0) * scale + 2.0 * margin + 30.0;
-    let x = |z: f64| margin + (z - z0) * scale;
-    let y = |r: f64| margin + 30.0 + (r1 - r) * scale;
-    let top = result.max_range.max(f64::MIN_POSITIVE);
-    let mut svg = String::new();
-    let _ = writeln!(
-        svg,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.0} {height:.0}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let _ = writeln!(
-        svg,
-        r#"<text x="{margin}" y="24" font-size="15">EN 13979-1 stress range (max {:.1} MPa, margin {:.3})</text>"#,
-        result.max_range / 1e6,
-        result.margin
-    );
-    for el in &mesh.elements {
-        let values: Vec<f64> = el.corners().iter().map(|&i| range[i]).collect();
-        let fill = if values.iter().all(|v| v.is_finite()) {
-            colour(values.iter().sum::<f64>() / values.len() as f64 / top)
-        } else {
-            "rgb(215,215,215)".into()
-        };
-        let points: Vec<String> = el
-            .corners()
-            .iter()
-            .map(|&i| format!("{:.2},{:.2}", x(mesh.nodes[i][0]), y(mesh.nodes[i][1])))
-            .collect();
-        let _ = writeln!(
-            svg,
-            r#"<polygon points="{}" fill="{fill}" stroke="{fill}" stroke-width="0.3"/>"#,
-            points.join(" ")
-        );
-    }
-    let (cz, cr) = result.critical.point;
-    let _ = writeln!(
-        svg,
-        r#"<circle cx="{:.2}" cy="{:.2}" r="5" fill="none" stroke="black" stroke-width="1.5"/>"#,
-        x(cz),
-        y(cr)
-    );
-    let lx = width - legend + 20.0;
-    for k in 0..=10 {
-        let t = f64::from(k) / 10.0;
-        let _ = writeln!(
-            svg,
-            r#"<rect x="{lx:.1}" y="{:.1}" width="18" height="20" fill="{}"/><text x="{:.1}" y="{:.1}">{:.0} MPa</text>"#,
-            margin + 30.0 + (10 - k) as f64 * 20.0,
-            colour(t),
-            lx + 24.0,
-            margin + 45.0 + (10 - k) as f64 * 20.0,
-            t * top / 1e6
-        );
-    }
-    let _ = writeln!(
-        svg,
-        r#"<text x="{lx:.1}" y="{:.1}">grey: not evaluated</text><text x="{lx:.1}" y="{:.1}">circle: critical node</text>"#,
-        margin + 280.0,
-        margin + 296.0
-    );
-    svg.push_str("</svg>\n");
-    svg
+    .to_svg()
 }
 
 /// Legacy VTK (ASCII) of the section in the (z, r) plane with the stress range and its
@@ -786,7 +745,12 @@ pub fn write_noise_report(
         ],
     };
     write_atomic(dir, "swl.svg", chart.to_svg().as_bytes())?;
-    crate::track_report::write_track_report(&config.track, grid, &dir.join("track"))?;
+    crate::track_report::write_track_report(
+        &config.track,
+        grid,
+        &dir.join("track"),
+        crate::progress::ProgressMode::Hidden,
+    )?;
     let receptance = wheel_receptance(&solution.modes, grid);
     write_atomic(
         dir,

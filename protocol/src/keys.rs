@@ -11,6 +11,7 @@
 //! | `started/<worker>` | [`crate::JobsStarted`] | worker puts |
 //! | `refused/<worker>` | [`crate::WorkerRefused`] | master puts |
 //! | `config/<hash>` | [`crate::ConfigReply`] | master's queryable |
+//! | `status` | [`crate::RunStatus`] | master's queryable |
 //!
 //! Workers find runs through the master tokens (`<prefix>/v<version>/*/master`).
 
@@ -45,6 +46,11 @@ pub fn check_prefix(prefix: &str) -> Result<(), KeyError> {
 /// Key expression matching the master tokens of every run under a prefix.
 pub fn all_master_tokens(prefix: &str) -> String {
     format!("{prefix}/v{PROTOCOL_VERSION}/*/master")
+}
+
+/// Key expression matching the status queryables of every run under a prefix.
+pub fn all_run_status(prefix: &str) -> String {
+    format!("{prefix}/v{PROTOCOL_VERSION}/*/status")
 }
 
 /// Run id of a master-token key, if the key is one.
@@ -122,6 +128,10 @@ impl RunKeys {
         format!("{}/config/{}", self.base, hash.to_hex())
     }
 
+    pub fn status(&self) -> String {
+        format!("{}/status", self.base)
+    }
+
     pub fn all_configs(&self) -> String {
         format!("{}/config/*", self.base)
     }
@@ -173,6 +183,11 @@ mod tests {
             Some("run-7")
         );
         assert_eq!(run_of_master_token("other", &keys.master_token()), None);
+        assert_eq!(keys.status(), "lab/quietwheel/v2/run-7/status");
+        assert_eq!(
+            all_run_status("lab/quietwheel"),
+            "lab/quietwheel/v2/*/status"
+        );
     }
 
     #[test]

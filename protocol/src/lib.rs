@@ -17,6 +17,6 @@ pub const PROTOCOL_VERSION: u16 = 2;
 pub use codec::{DecodeError, WireMessage, decode, encode};
 pub use keys::{KeyError, RunKeys};
 pub use messages::{
-    ConfigHash, ConfigReply, Credit, Job, JobBatch, JobResult, JobsStarted, ResultStatus, Timings,
-    WorkerHello, WorkerRefused,
+    ConfigHash, ConfigReply, Credit, Job, JobBatch, JobResult, JobsStarted, ResultStatus,
+    RunStatus, Timings, WorkerHello, WorkerRefused, WorkerStatus,
 };

@@ -303,6 +303,56 @@ impl WireMessage for JobsStarted {
     const MAX_BYTES: usize = 64 << 10;
 }
 
+/// One worker of a run as its master sees it (part of [`RunStatus`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorkerStatus {
+    pub worker_id: String,
+    pub host: String,
+    /// Evaluations at once, as announced.
+    pub slots: u32,
+    /// Results taken from it in this master process.
+    pub evaluations: u64,
+    /// Median evaluation time of its last (at most 256) results [ms].
+    pub median_evaluation_ms: Option<f64>,
+    /// Seconds since its last message.
+    pub last_seen_s: f64,
+    /// Jobs it holds now (sent, not answered).
+    pub outstanding: u32,
+}
+
+/// A running master's answer to a status query on `<run>/status`: its workers, its queue,
+/// retries and where the run stands.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunStatus {
+    pub run_id: String,
+    /// The objective the run minimises (the primary one of a multi-objective run).
+    pub objective: String,
+    /// The generation being evaluated, and the last one the run may reach.
+    pub generation: u32,
+    pub max_generations: u32,
+    /// Best feasible objective so far.
+    pub best: Option<f64>,
+    /// Designs evaluated in the run so far (all processes of a resumed run).
+    pub evaluations: u64,
+    /// Jobs of the current batch waiting for a worker, and sent but not answered.
+    pub queued: u64,
+    pub in_flight: u64,
+    /// Jobs put back after a lost worker or a passed deadline, and given up.
+    pub requeued_lost_worker: u64,
+    pub requeued_deadline: u64,
+    pub abandoned: u64,
+    /// Messages dropped as malformed, duplicate or from a worker a job was not sent to.
+    pub dropped_messages: u64,
+    /// Seconds since the master started serving the run.
+    pub uptime_s: f64,
+    pub workers: Vec<WorkerStatus>,
+}
+
+impl WireMessage for RunStatus {
+    const KIND: u8 = 8;
+    const MAX_BYTES: usize = 1 << 20;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -452,6 +502,33 @@ mod tests {
             grant: 4,
         };
         assert_eq!(decode::<Credit>(&encode(&credit)).unwrap(), credit);
+        let status = RunStatus {
+            run_id: "r".into(),
+            objective: "law_dba".into(),
+            generation: 3,
+            max_generations: 15,
+            best: Some(96.5),
+            evaluations: 70,
+            queued: 4,
+            in_flight: 2,
+            requeued_lost_worker: 1,
+            requeued_deadline: 0,
+            abandoned: 0,
+            dropped_messages: 5,
+            uptime_s: 12.5,
+            workers: vec![WorkerStatus {
+                worker_id: "w".into(),
+                host: "h".into(),
+                slots: 2,
+                evaluations: 30,
+                median_evaluation_ms: Some(412.0),
+                last_seen_s: 0.2,
+                outstanding: 2,
+            }],
+        };
+        assert_eq!(decode::<RunStatus>(&encode(&status)).unwrap(), status);
+        // A status is not a credit: the envelope's kind tells them apart.
+        assert!(decode::<Credit>(&encode(&status)).is_err());
     }
 
     #[test]
