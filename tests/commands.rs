@@ -911,3 +911,73 @@ fn perforated_modal_command_writes_modes_mesh_and_drawings() {
         "--compare-axisymmetric",
     );
 }
+
+#[test]
+fn the_track_study_writes_table_4_15_with_the_pad_stiffness_trends() {
+    // Coarse meshes, 24 wheel modes and 10 Hz lines keep it to about a minute; the levels
+    // stay within about 0.6 dB of the full model's (docs/results.md).
+    let dir = scratch("track-study");
+    let options = dir.join("coarse.toml");
+    std::fs::write(
+        &options,
+        "frequency_grid = [50.0, 5000.0, 10.0]\n\n[modal]\nmax_element_size = 0.03\n\n\
+         [modal.modes.lowest]\ncount = 24\n\n[track.deformable]\nmax_element_size = 0.03\n\
+         basis_modes_per_wavenumber = 8\n",
+    )
+    .unwrap();
+    let out = dir.join("study");
+    let run = master(&[
+        "track-study",
+        "--config",
+        options.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_success(&run);
+    for file in [
+        "table_4_15.csv",
+        "table_4_15.md",
+        "rail_swl.svg",
+        "sleeper_swl.svg",
+        "total_swl.svg",
+        "reference/noise.json",
+        "modified_foundation_2/noise.json",
+    ] {
+        assert!(out.join(file).is_file(), "{file} missing");
+    }
+    let table = std::fs::read_to_string(out.join("table_4_15.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = table
+        .lines()
+        .skip(1)
+        .map(|line| {
+            line.split(',')
+                .skip(1)
+                .map(|v| v.parse().unwrap())
+                .collect()
+        })
+        .collect();
+    assert_eq!(rows.len(), 5, "{table}");
+    // Columns: L_A,R 0, L_A,Sl 2, L_A,W 4, L_A,T 6 (differences beside each).
+    let (rail, sleeper, total) = (
+        |r: &Vec<f64>| r[0],
+        |r: &Vec<f64>| r[2],
+        |r: &Vec<f64>| r[6],
+    );
+    // On the modified profile: a softer pad (Foundation 1) raises the rail and lowers the
+    // sleeper, a stiffer one (Foundation 3) the other way round (thesis 4.5).
+    assert!(
+        rail(&rows[2]) > rail(&rows[1]) && rail(&rows[1]) > rail(&rows[4]),
+        "{table}"
+    );
+    assert!(
+        sleeper(&rows[2]) < sleeper(&rows[1]) && sleeper(&rows[1]) < sleeper(&rows[4]),
+        "{table}"
+    );
+    // Every modified case is quieter in total than the reference, Foundation 2 the most.
+    let quietest = (1..5).min_by(|&a, &b| total(&rows[a]).total_cmp(&total(&rows[b])));
+    assert_eq!(quietest, Some(3), "{table}");
+    assert!(
+        rows[1..].iter().all(|r| total(r) < total(&rows[0])),
+        "{table}"
+    );
+}

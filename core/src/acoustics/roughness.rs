@@ -141,21 +141,26 @@ pub fn combined_level(wheel: &RoughnessSpectrum, rail: &RoughnessSpectrum, band:
     10.0 * (10f64.powf(wheel.level(band) / 10.0) + 10f64.powf(rail.level(band) / 10.0)).log10()
 }
 
-/// Mean-square roughness [m^2] on each line of a grid of 1 Hz lines centred on
-/// `frequencies_hz` (line k covers f_k -+ 0.5 Hz), at speed `speed` [m/s]: each
-/// wavelength band's mean square spread uniformly over its frequency interval
-/// [V 10^((j - 1/2)/10), V 10^((j + 1/2)/10)], so the lines of a band sum to its energy.
+/// Mean-square roughness [m^2] on each line of the evenly spaced grid `frequencies_hz`
+/// (line k covers f_k -+ half the spacing; 1 Hz lines on the thesis's grid), at speed
+/// `speed` [m/s]: each wavelength band's mean square spread uniformly over its frequency
+/// interval [V 10^((j - 1/2)/10), V 10^((j + 1/2)/10)], so the lines of a band sum to its
+/// energy whatever the spacing.
 pub fn line_mean_squares(
     wheel: &RoughnessSpectrum,
     rail: &RoughnessSpectrum,
     speed: f64,
     frequencies_hz: &[f64],
 ) -> Vec<f64> {
+    let spacing = match frequencies_hz {
+        [first, second, ..] if second > first => second - first,
+        _ => 1.0,
+    };
     spread_over_lines(
         |band| combined_level(wheel, rail, band),
         speed,
         frequencies_hz,
-        1.0,
+        spacing,
     )
 }
 
@@ -239,6 +244,15 @@ mod tests {
         // Total energy of the lines equals that of the bands they cover.
         let total_lines: f64 = lines.iter().sum();
         assert!(total_lines > 0.0);
+        // Lines 4 Hz apart carry the same energy in all as 1 Hz lines over the same span.
+        let coarse: Vec<f64> = (0..5000).map(|k| 2.5 + 4.0 * f64::from(k)).collect();
+        let coarse_total: f64 = line_mean_squares(&wheel, &rail, speed, &coarse)
+            .iter()
+            .sum();
+        assert!(
+            (coarse_total / total_lines - 1.0).abs() < 1e-9,
+            "{coarse_total} vs {total_lines}"
+        );
     }
 
     #[test]
