@@ -25,6 +25,19 @@ pub struct GeneSpec {
     pub active_when: Option<Activation>,
 }
 
+impl GeneSpec {
+    /// A continuous gene between `lower` and `upper`, always active.
+    pub fn continuous(name: &str, lower: f64, upper: f64) -> Self {
+        Self {
+            name: name.into(),
+            lower,
+            upper,
+            integer: false,
+            active_when: None,
+        }
+    }
+}
+
 /// Activation rule of a gene that belongs to an optional block of the genome.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -264,13 +277,7 @@ mod tests {
     use super::*;
 
     fn gene(name: &str, lower: f64, upper: f64) -> GeneSpec {
-        GeneSpec {
-            name: name.into(),
-            lower,
-            upper,
-            integer: false,
-            active_when: None,
-        }
+        GeneSpec::continuous(name, lower, upper)
     }
 
     fn layered() -> GenomeSchema {

@@ -12,6 +12,7 @@ use crate::genome::GenomeSchema;
 use crate::pipeline::perforated_wheel::{
     PerforatedObjectives, PerforatedProblemConfig, PerforatedWheelEvaluator, check_genes,
 };
+use crate::pipeline::track_section::{TrackObjectives, TrackSectionConfig, TrackSectionEvaluator};
 use crate::pipeline::wheel_section::{WheelObjectives, WheelProblemConfig, WheelSectionEvaluator};
 use serde::{Deserialize, Serialize};
 
@@ -32,12 +33,17 @@ pub enum Problem {
     Zdt(ZdtConfig),
     /// Deb's CONSTR, two objectives and two constraints.
     Constr(ConstrConfig),
+    /// A rail cross-section and foundation for a fixed wheel (thesis 4.5 as a search):
+    /// L_A,T and its parts on the deformable track.
+    TrackSection(Box<TrackSectionConfig>),
 }
 
 /// Where the wheel section problem's table sits in a run config.
 const WHEEL_SECTION: &str = "problem.wheel_section";
 /// Where the perforation problem's table sits in a run config.
 const PERFORATED_WHEEL: &str = "problem.perforated_wheel";
+/// Where the track problem's table sits in a run config.
+const TRACK_SECTION: &str = "problem.track_section";
 
 /// Everything a worker needs to evaluate genomes of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -65,6 +71,7 @@ impl EvaluationConfig {
             Problem::WheelSection(_) => WheelObjectives::names(),
             Problem::PerforatedWheel(_) => PerforatedObjectives::names(),
             Problem::Zdt(_) | Problem::Constr(_) => BiObjectives::names(),
+            Problem::TrackSection(_) => TrackObjectives::names(),
         }
     }
 
@@ -151,6 +158,15 @@ impl EvaluationConfig {
                     ));
                 }
             }
+            Problem::TrackSection(c) => {
+                c.validate(&self.genes).map_err(|e| {
+                    if e.field == "genes" {
+                        e
+                    } else {
+                        e.within(TRACK_SECTION)
+                    }
+                })?;
+            }
             Problem::Constr(_) => {
                 let genes = &self.genes.genes;
                 if genes.len() != 2 || genes.iter().any(|g| g.active_when.is_some()) {
@@ -202,6 +218,10 @@ impl EvaluationConfig {
             ),
             Problem::Zdt(c) => Box::new(Zdt::new(self.genes.clone(), c.clone())),
             Problem::Constr(c) => Box::new(Constr::new(self.genes.clone(), c.clone())),
+            Problem::TrackSection(c) => Box::new(
+                TrackSectionEvaluator::new(c.as_ref().clone(), &self.genes)
+                    .map_err(|e| e.within(TRACK_SECTION))?,
+            ),
         })
     }
 }

@@ -65,7 +65,8 @@ pub struct RunResult {
 }
 
 /// The reference design's recorded quantities: the thesis's reference section for the
-/// wheel section problem (none for the other problems).
+/// wheel section problem, the config's own rail and foundation for the track problem
+/// (none for the other problems).
 /// The JSON files a single-analysis command wrote into `dir`, as one JSON document on
 /// stdout: `{"report_dir": ..., "<file stem>": <its content>, ...}` (`--json`).
 pub fn print_report_json(dir: &Path, files: &[&str]) -> anyhow::Result<()> {
@@ -90,13 +91,21 @@ pub fn print_report_json(dir: &Path, files: &[&str]) -> anyhow::Result<()> {
 
 fn reference_quantities(config: &RunConfig) -> Option<(String, Vec<(String, f64)>)> {
     let evaluation = config.evaluation();
-    let Problem::WheelSection(_) = &evaluation.problem else {
-        return None;
+    let (name, genome) = match &evaluation.problem {
+        Problem::WheelSection(_) => (
+            "reference wheel (thesis Table 3.2)",
+            WheelGenes::REFERENCE.to_genome().to_vec(),
+        ),
+        Problem::TrackSection(track) => (
+            "config's own track (its profile and foundation)",
+            track.base_genome(&evaluation.genes),
+        ),
+        _ => return None,
     };
     let evaluator = evaluation.build_evaluator().ok()?;
-    match evaluator.evaluate(&WheelGenes::REFERENCE.to_genome()) {
+    match evaluator.evaluate(&genome) {
         Outcome::Feasible { objectives, .. } => Some((
-            "reference wheel (thesis Table 3.2)".into(),
+            name.into(),
             evaluation
                 .objective_names()
                 .into_iter()

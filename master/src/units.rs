@@ -50,6 +50,16 @@ pub fn gene(problem: &Problem, name: &str) -> Meaning {
                 _ => Meaning::new("gene", "-"),
             }
         }
+        Problem::TrackSection(_) => match name {
+            "head_width" => Meaning::new("rail head width", "m"),
+            "foot_width" => Meaning::new("rail foot width", "m"),
+            "web_thickness" => Meaning::new("rail web thickness", "m"),
+            "head_depth" => Meaning::new("rail head depth at the side", "m"),
+            "pad_stiffness" => Meaning::new("vertical rail pad stiffness per length", "N/m^2"),
+            "pad_loss_factor" => Meaning::new("rail pad loss factor", "-"),
+            "ballast_stiffness" => Meaning::new("vertical ballast stiffness per length", "N/m^2"),
+            _ => Meaning::new("gene", "-"),
+        },
         _ => Meaning::new("decision variable", "-"),
     }
 }
@@ -66,6 +76,12 @@ pub fn quantity(name: &str) -> Option<Meaning> {
         "mass_kg" => ("mass", "kg"),
         "fatigue_margin" => ("EN 13979-1 fatigue margin, permissible / actual range", "-"),
         "modes" => ("modes in the analysis band", "-"),
+        "rail_mass_kg_per_m" => ("rail mass per length", "kg/m"),
+        "rail_mass_fraction" => ("rail mass, fraction of UIC54's", "-"),
+        "vertical_bending_fraction" => {
+            ("rail vertical bending stiffness, fraction of UIC54's", "-")
+        }
+        "lateral_bending_fraction" => ("rail lateral bending stiffness, fraction of UIC54's", "-"),
         "f" | "objective" => ("objective", "-"),
         "f1" => ("first objective", "-"),
         "f2" => ("second objective", "-"),

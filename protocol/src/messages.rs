@@ -435,6 +435,24 @@ mod tests {
             };
             assert_eq!(decode::<ConfigReply>(&encode(&reply)).unwrap(), reply);
         }
+        // The track problem, with and without its optional limits.
+        use quietwheel_core::pipeline::track_section::TrackSectionConfig;
+        for limit in [None, Some(0.85)] {
+            let problem = TrackSectionConfig {
+                min_mass_fraction: limit,
+                min_vertical_bending_fraction: limit,
+                ..TrackSectionConfig::default()
+            };
+            let config = EvaluationConfig {
+                problem: Problem::TrackSection(Box::new(problem)),
+                ..config()
+            };
+            let reply = ConfigReply {
+                hash: ConfigHash::of(&config),
+                config,
+            };
+            assert_eq!(decode::<ConfigReply>(&encode(&reply)).unwrap(), reply);
+        }
     }
 
     #[test]

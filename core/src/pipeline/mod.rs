@@ -7,4 +7,5 @@
 
 pub mod analysis;
 pub mod perforated_wheel;
+pub mod track_section;
 pub mod wheel_section;

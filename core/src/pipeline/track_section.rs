@@ -1,0 +1,461 @@
+//! The `track_section` problem: a rail cross-section and a foundation for a fixed wheel
+//! (the thesis's track study, 4.5, turned into a search, its stated next step). Genes, by
+//! name, any subset of: the rail's `head_width`, `foot_width`, `web_thickness`,
+//! `head_depth` [m] (the parametric UIC54 of `track::rail_profile`; the others keep the
+//! config's profile), the vertical `pad_stiffness` and `ballast_stiffness` [N/m^2] (the
+//! lateral ones keep the config's lateral/vertical ratio, as Table 4.14 does for the
+//! ballast) and the `pad_loss_factor` (both directions). Each design is evaluated on the
+//! deformable cross-section track (2.4.3) with the wheel's modes computed once; recorded:
+//! L_A,T, L_A,R, L_A,Sl, L_A,W and the rail's mass, area and bending stiffnesses against
+//! UIC54's. A profile that cannot be built is infeasible with the reason, as is one
+//! below the optional mass or vertical bending stiffness fractions of UIC54.
+
+use crate::FieldError;
+use crate::evaluation::{Evaluator, Objectives, Outcome};
+use crate::genome::GenomeSchema;
+use crate::geometry::outline::SectionProperties;
+use crate::pipeline::analysis::WheelAnalysis;
+use crate::pipeline::wheel_section::WheelProblemConfig;
+use crate::track::TrackModel;
+use crate::track::rail_profile::RailProfile;
+use crate::wheel::modal::Mode;
+use crate::wheel::{WheelGenes, WheelSection};
+use serde::{Deserialize, Serialize};
+
+/// Genes the problem knows.
+pub const TRACK_GENES: [&str; 7] = [
+    "head_width",
+    "foot_width",
+    "web_thickness",
+    "head_depth",
+    "pad_stiffness",
+    "pad_loss_factor",
+    "ballast_stiffness",
+];
+
+/// Parameters of the track section problem.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackSectionConfig {
+    /// The wheel (genes x1..x4 of the parametric section; default: the thesis's reference).
+    #[serde(default = "reference_wheel")]
+    pub wheel_genome: [f64; 4],
+    /// Wheel, modal, rolling, roughness and base track options; the track model is the
+    /// deformable one.
+    #[serde(default)]
+    pub analysis: WheelProblemConfig,
+    /// Designs whose rail is lighter than this fraction of UIC54's are infeasible.
+    #[serde(default)]
+    pub min_mass_fraction: Option<f64>,
+    /// Designs whose vertical bending stiffness is below this fraction of UIC54's are
+    /// infeasible.
+    #[serde(default)]
+    pub min_vertical_bending_fraction: Option<f64>,
+}
+
+fn reference_wheel() -> [f64; 4] {
+    WheelGenes::REFERENCE.to_genome()
+}
+
+impl Default for TrackSectionConfig {
+    fn default() -> Self {
+        let mut analysis = WheelProblemConfig::default();
+        analysis.track.model = TrackModel::Deformable;
+        Self {
+            wheel_genome: reference_wheel(),
+            analysis,
+            min_mass_fraction: None,
+            min_vertical_bending_fraction: None,
+        }
+    }
+}
+
+impl TrackSectionConfig {
+    /// Checks the options and the genes; errors name the field.
+    pub fn validate(&self, genes: &GenomeSchema) -> Result<(), FieldError> {
+        if self.analysis.track.model != TrackModel::Deformable {
+            return Err(FieldError::new(
+                "analysis.track.model",
+                "must be \"deformable\": the rail section genes shape its cross-section",
+            ));
+        }
+        self.analysis.validate().map_err(|e| e.within("analysis"))?;
+        for (name, fraction) in [
+            ("min_mass_fraction", self.min_mass_fraction),
+            (
+                "min_vertical_bending_fraction",
+                self.min_vertical_bending_fraction,
+            ),
+        ] {
+            if let Some(f) = fraction
+                && !(f.is_finite() && (0.0..=2.0).contains(&f))
+            {
+                return Err(FieldError::new(
+                    name,
+                    format!("must lie between 0 and 2, got {f}"),
+                ));
+            }
+        }
+        for gene in &genes.genes {
+            if !TRACK_GENES.contains(&gene.name.as_str()) {
+                return Err(FieldError::new(
+                    "genes",
+                    format!(
+                        "track_section has no gene {:?}; its genes: {}",
+                        gene.name,
+                        TRACK_GENES.join(", ")
+                    ),
+                ));
+            }
+            if gene.active_when.is_some() || gene.integer {
+                return Err(FieldError::new(
+                    "genes",
+                    format!(
+                        "track_section gene {} is continuous and always active",
+                        gene.name
+                    ),
+                ));
+            }
+            let positive = gene.lower > 0.0;
+            let loss = gene.name == "pad_loss_factor";
+            if !positive || (loss && gene.upper > 5.0) {
+                return Err(FieldError::new(
+                    "genes",
+                    format!(
+                        "gene {} must stay above 0{} (bounds [{}, {}])",
+                        gene.name,
+                        if loss { " and at most 5" } else { "" },
+                        gene.lower,
+                        gene.upper
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl TrackSectionConfig {
+    /// The genome of the config's own track (its profile and foundation): the reference
+    /// a design is compared with.
+    pub fn base_genome(&self, genes: &GenomeSchema) -> Vec<f64> {
+        let track = &self.analysis.track;
+        genes
+            .genes
+            .iter()
+            .map(|g| match g.name.as_str() {
+                "head_width" => track.rail_profile.head_width,
+                "foot_width" => track.rail_profile.foot_width,
+                "web_thickness" => track.rail_profile.web_thickness,
+                "head_depth" => track.rail_profile.head_depth,
+                "pad_stiffness" => track.foundation.vertical.pad_stiffness,
+                "ballast_stiffness" => track.foundation.vertical.ballast_stiffness,
+                "pad_loss_factor" => track.foundation.vertical.pad_loss_factor,
+                _ => f64::NAN,
+            })
+            .collect()
+    }
+}
+
+/// The objectives of a feasible track design.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TrackObjectives {
+    pub lat_dba: f64,
+    pub lar_dba: f64,
+    pub lasl_dba: f64,
+    pub law_dba: f64,
+    pub rail_mass_kg_per_m: f64,
+    pub rail_mass_fraction: f64,
+    pub vertical_bending_fraction: f64,
+    pub lateral_bending_fraction: f64,
+}
+
+impl Objectives for TrackObjectives {
+    fn named(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("lat_dba", self.lat_dba),
+            ("lar_dba", self.lar_dba),
+            ("lasl_dba", self.lasl_dba),
+            ("law_dba", self.law_dba),
+            ("rail_mass_kg_per_m", self.rail_mass_kg_per_m),
+            ("rail_mass_fraction", self.rail_mass_fraction),
+            ("vertical_bending_fraction", self.vertical_bending_fraction),
+            ("lateral_bending_fraction", self.lateral_bending_fraction),
+        ]
+    }
+}
+
+/// Evaluates track genomes for one wheel, whose section and modes are computed once.
+pub struct TrackSectionEvaluator {
+    config: TrackSectionConfig,
+    gene_names: Vec<String>,
+    section: WheelSection,
+    modes: Vec<Mode>,
+    uic54: SectionProperties,
+}
+
+impl TrackSectionEvaluator {
+    /// The wheel's section and modes; errors name the field.
+    pub fn new(config: TrackSectionConfig, genes: &GenomeSchema) -> Result<Self, FieldError> {
+        config.validate(genes)?;
+        let analysis =
+            WheelAnalysis::new(config.analysis.clone()).map_err(|e| e.within("analysis"))?;
+        let wheel = WheelGenes::from_genome(&config.wheel_genome)
+            .map_err(|e| FieldError::new("wheel_genome", e.to_string()))?;
+        let section = analysis
+            .section(&wheel)
+            .map_err(|e| FieldError::new("wheel_genome", e.to_string()))?;
+        let modes = analysis
+            .model(&section)
+            .and_then(|model| model.solve())
+            .map_err(|e| FieldError::new("wheel_genome", format!("modal analysis: {e}")))?
+            .modes;
+        let uic54 = RailProfile::uic54()
+            .outline()
+            .map_err(|e| FieldError::new("analysis.track.rail_profile", e.to_string()))?
+            .properties();
+        Ok(Self {
+            config,
+            gene_names: genes.genes.iter().map(|g| g.name.clone()).collect(),
+            section,
+            modes,
+            uic54,
+        })
+    }
+
+    /// The analysis config of a genome: the base with its genes applied.
+    pub fn design_config(&self, genome: &[f64]) -> WheelProblemConfig {
+        let mut config = self.config.analysis.clone();
+        let track = &mut config.track;
+        track.rail_outline = None;
+        let vertical = track.foundation.vertical.clone();
+        let lateral = track.foundation.lateral.clone();
+        for (name, &value) in self.gene_names.iter().zip(genome) {
+            match name.as_str() {
+                "head_width" => track.rail_profile.head_width = value,
+                "foot_width" => track.rail_profile.foot_width = value,
+                "web_thickness" => track.rail_profile.web_thickness = value,
+                "head_depth" => track.rail_profile.head_depth = value,
+                "pad_stiffness" => {
+                    track.foundation.vertical.pad_stiffness = value;
+                    track.foundation.lateral.pad_stiffness =
+                        value * lateral.pad_stiffness / vertical.pad_stiffness;
+                }
+                "ballast_stiffness" => {
+                    track.foundation.vertical.ballast_stiffness = value;
+                    track.foundation.lateral.ballast_stiffness =
+                        value * lateral.ballast_stiffness / vertical.ballast_stiffness;
+                }
+                "pad_loss_factor" => {
+                    track.foundation.vertical.pad_loss_factor = value;
+                    track.foundation.lateral.pad_loss_factor = value;
+                }
+                _ => {}
+            }
+        }
+        config
+    }
+}
+
+impl Evaluator for TrackSectionEvaluator {
+    fn evaluate(&self, genome: &[f64]) -> Outcome {
+        if genome.len() != self.gene_names.len() {
+            return Outcome::error(format!(
+                "{} genes for the {} of the problem",
+                genome.len(),
+                self.gene_names.len()
+            ));
+        }
+        let config = self.design_config(genome);
+        let profile = &config.track.rail_profile;
+        let properties = match profile.outline() {
+            Ok(outline) => outline.properties(),
+            Err(e) => {
+                return Outcome::Infeasible {
+                    reason: format!("rail profile: {e}"),
+                    margin: -1.0,
+                    diagnostics: Vec::new(),
+                };
+            }
+        };
+        let mass_fraction = properties.area / self.uic54.area;
+        let vertical_fraction = properties.second_moment_x / self.uic54.second_moment_x;
+        let lateral_fraction = properties.second_moment_y / self.uic54.second_moment_y;
+        let diagnostics = vec![
+            ("rail_mass_fraction".to_string(), mass_fraction),
+            ("vertical_bending_fraction".to_string(), vertical_fraction),
+        ];
+        for (what, actual, required) in [
+            ("mass", mass_fraction, self.config.min_mass_fraction),
+            (
+                "vertical bending stiffness",
+                vertical_fraction,
+                self.config.min_vertical_bending_fraction,
+            ),
+        ] {
+            if let Some(required) = required
+                && actual < required
+            {
+                return Outcome::Infeasible {
+                    reason: format!(
+                        "rail {what} {:.1} % of UIC54's, below the required {:.1} %",
+                        100.0 * actual,
+                        100.0 * required
+                    ),
+                    margin: actual / required - 1.0,
+                    diagnostics,
+                };
+            }
+        }
+        let density = config.track.rail.density;
+        let analysis = match WheelAnalysis::new(config) {
+            Ok(analysis) => analysis,
+            Err(e) => return Outcome::error(format!("track config: {e}")),
+        };
+        let setup = match analysis.rolling_setup(&analysis.config().grid()) {
+            Ok(setup) => setup,
+            Err(e) => return Outcome::error(format!("track: {e}")),
+        };
+        let noise = analysis.noise(&setup, &self.section, &self.modes);
+        if !noise.lat.is_finite() {
+            return Outcome::error(format!(
+                "the total sound power is not finite ({})",
+                noise.lat
+            ));
+        }
+        TrackObjectives {
+            lat_dba: noise.lat,
+            lar_dba: noise.lar,
+            lasl_dba: noise.lasl,
+            law_dba: noise.law,
+            rail_mass_kg_per_m: density * properties.area,
+            rail_mass_fraction: mass_fraction,
+            vertical_bending_fraction: vertical_fraction,
+            lateral_bending_fraction: lateral_fraction,
+        }
+        .feasible(Vec::new())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::genome::GeneSpec;
+
+    fn gene(name: &str, lower: f64, upper: f64) -> GeneSpec {
+        GeneSpec::continuous(name, lower, upper)
+    }
+
+    fn schema() -> GenomeSchema {
+        GenomeSchema {
+            genes: vec![
+                gene("head_width", 0.064, 0.070),
+                gene("foot_width", 0.125, 0.140),
+                gene("pad_stiffness", 5e8, 7e9),
+            ],
+        }
+    }
+
+    #[test]
+    fn genes_apply_to_the_profile_and_the_foundation() {
+        let config = TrackSectionConfig::default();
+        let genes = schema();
+        config.validate(&genes).unwrap();
+        let base_lateral = config.analysis.track.foundation.lateral.pad_stiffness
+            / config.analysis.track.foundation.vertical.pad_stiffness;
+        // The evaluator's design config without its wheel modes: build the mapping alone.
+        let evaluator_config = |genome: &[f64]| {
+            let e = TrackSectionEvaluator {
+                config: config.clone(),
+                gene_names: genes.genes.iter().map(|g| g.name.clone()).collect(),
+                section: WheelAnalysis::new(config.analysis.clone())
+                    .unwrap()
+                    .section(&WheelGenes::REFERENCE)
+                    .unwrap(),
+                modes: Vec::new(),
+                uic54: RailProfile::uic54().outline().unwrap().properties(),
+            };
+            e.design_config(genome)
+        };
+        assert_eq!(config.base_genome(&genes), vec![0.070, 0.140, 2.17e9]);
+        let design = evaluator_config(&[0.064, 0.125, 2.28e9]);
+        assert_eq!(design.track.rail_profile, RailProfile::uic54_modified());
+        assert_eq!(design.track.foundation.vertical.pad_stiffness, 2.28e9);
+        let ratio = design.track.foundation.lateral.pad_stiffness
+            / design.track.foundation.vertical.pad_stiffness;
+        assert!((ratio - base_lateral).abs() < 1e-12);
+    }
+
+    #[test]
+    fn designs_are_evaluated_or_infeasible_with_a_reason() {
+        // Coarse meshes, 24 wheel modes and 10 Hz lines (about 10 s).
+        let mut config = TrackSectionConfig {
+            min_mass_fraction: Some(0.9),
+            ..TrackSectionConfig::default()
+        };
+        config.analysis.modal.max_element_size = 0.03;
+        config.analysis.modal.modes = crate::wheel::modal::ModeSelection::Lowest { count: 24 };
+        config.analysis.frequency_grid = [50.0, 5000.0, 10.0];
+        config.analysis.track.deformable.max_element_size = 0.03;
+        config.analysis.track.deformable.basis_modes_per_wavenumber = 8;
+        let genes = schema();
+        let evaluator = TrackSectionEvaluator::new(config.clone(), &genes).unwrap();
+        let names = TrackObjectives::names();
+        let at = |name: &str| names.iter().position(|n| n == name).unwrap();
+        match evaluator.evaluate(&config.base_genome(&genes)) {
+            Outcome::Feasible { objectives, .. } => {
+                let total = objectives[at("lat_dba")];
+                let parts = [at("lar_dba"), at("lasl_dba"), at("law_dba")]
+                    .map(|k| 10f64.powf(objectives[k] / 10.0));
+                // The total is the energy sum of its three parts.
+                assert!((total - 10.0 * parts.iter().sum::<f64>().log10()).abs() < 1e-9);
+                assert!((objectives[at("rail_mass_fraction")] - 1.0).abs() < 1e-9);
+                assert!((objectives[at("rail_mass_kg_per_m")] - 54.43).abs() < 0.1);
+            }
+            other => panic!("the base track must evaluate: {other:?}"),
+        }
+        // The modified profile is 91 % of UIC54's mass: fine at 0.9, refused at 0.95.
+        let modified = [0.064, 0.125, 2.17e9];
+        assert!(evaluator.evaluate(&modified).is_feasible());
+        let strict = TrackSectionEvaluator {
+            config: TrackSectionConfig {
+                min_mass_fraction: Some(0.95),
+                ..config
+            },
+            ..evaluator
+        };
+        match strict.evaluate(&modified) {
+            Outcome::Infeasible { reason, margin, .. } => {
+                assert!(
+                    reason.contains("mass") && reason.contains("95.0 %"),
+                    "{reason}"
+                );
+                assert!(margin < 0.0 && margin > -0.1, "{margin}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn unknown_genes_and_a_beam_track_are_refused() {
+        let config = TrackSectionConfig::default();
+        let mut genes = schema();
+        genes.genes.push(gene("x1", 0.4, 0.5));
+        let e = config.validate(&genes).unwrap_err();
+        assert_eq!(e.field, "genes");
+        let mut beam = TrackSectionConfig::default();
+        beam.analysis.track.model = TrackModel::Timoshenko;
+        assert_eq!(
+            beam.validate(&schema()).unwrap_err().field,
+            "analysis.track.model"
+        );
+        let strict = TrackSectionConfig {
+            min_mass_fraction: Some(3.0),
+            ..TrackSectionConfig::default()
+        };
+        assert_eq!(
+            strict.validate(&schema()).unwrap_err().field,
+            "min_mass_fraction"
+        );
+    }
+}
