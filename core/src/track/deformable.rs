@@ -62,6 +62,10 @@ pub struct DeformableOptions {
     pub basis_max_frequency_hz: f64,
     /// Lateral position of the wheel contact on the rail head [m] (0 = centre).
     pub contact_lateral_position: f64,
+    /// Solve the waves for the track table at this many log-spaced frequencies per
+    /// one-third-octave band and interpolate the receptances and decay rates to the
+    /// analysis lines (linear in log frequency; `None`: solve on every line).
+    pub receptance_points_per_band: Option<usize>,
 }
 
 impl Default for DeformableOptions {
@@ -73,6 +77,7 @@ impl Default for DeformableOptions {
             basis_modes_per_wavenumber: 16,
             basis_max_frequency_hz: 10000.0,
             contact_lateral_position: 0.0,
+            receptance_points_per_band: None,
         }
     }
 }
@@ -120,6 +125,14 @@ impl DeformableOptions {
             return bad(
                 "basis_wavenumbers",
                 "must be a non-empty list of wavenumbers k >= 0 with k L < 3".into(),
+            );
+        }
+        if let Some(n) = self.receptance_points_per_band
+            && !(2..=200).contains(&n)
+        {
+            return bad(
+                "receptance_points_per_band",
+                format!("must be in 2..=200 (or absent: every line), got {n}"),
             );
         }
         if !(1..=200).contains(&self.basis_modes_per_wavenumber) {

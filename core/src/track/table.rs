@@ -124,5 +124,6 @@ pub fn compute_table(
     config: &TrackConfig,
     frequencies_hz: &[f64],
 ) -> Result<TrackTable, TrackError> {
-    TrackDynamics::new(config)?.tabulate(frequencies_hz)
+    TrackDynamics::new(config)?
+        .tabulate(frequencies_hz, config.deformable.receptance_points_per_band)
 }
