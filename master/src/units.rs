@@ -77,6 +77,7 @@ pub fn quantity(name: &str) -> Option<Meaning> {
         "fatigue_margin" => ("EN 13979-1 fatigue margin, permissible / actual range", "-"),
         "modes" => ("modes in the analysis band", "-"),
         "rail_mass_kg_per_m" => ("rail mass per length", "kg/m"),
+        "rail_area_m2" => ("rail cross-section area", "m^2"),
         "rail_mass_fraction" => ("rail mass, fraction of UIC54's", "-"),
         "vertical_bending_fraction" => {
             ("rail vertical bending stiffness, fraction of UIC54's", "-")

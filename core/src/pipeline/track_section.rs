@@ -6,8 +6,8 @@
 //! lateral ones keep the config's lateral/vertical ratio, as Table 4.14 does for the
 //! ballast) and the `pad_loss_factor` (both directions). Each design is evaluated on the
 //! deformable cross-section track (2.4.3) with the wheel's modes computed once; recorded:
-//! L_A,T, L_A,R, L_A,Sl, L_A,W and the rail's mass, area and bending stiffnesses against
-//! UIC54's. A profile that cannot be built is infeasible with the reason, as is one
+//! L_A,T, L_A,R, L_A,Sl, L_A,W, the rail's mass per metre and area, and its mass and
+//! bending stiffnesses as fractions of UIC54's. A profile that cannot be built is infeasible with the reason, as is one
 //! below the optional mass or vertical bending stiffness fractions of UIC54.
 
 use crate::FieldError;
@@ -165,6 +165,7 @@ pub struct TrackObjectives {
     pub lasl_dba: f64,
     pub law_dba: f64,
     pub rail_mass_kg_per_m: f64,
+    pub rail_area_m2: f64,
     pub rail_mass_fraction: f64,
     pub vertical_bending_fraction: f64,
     pub lateral_bending_fraction: f64,
@@ -178,6 +179,7 @@ impl Objectives for TrackObjectives {
             ("lasl_dba", self.lasl_dba),
             ("law_dba", self.law_dba),
             ("rail_mass_kg_per_m", self.rail_mass_kg_per_m),
+            ("rail_area_m2", self.rail_area_m2),
             ("rail_mass_fraction", self.rail_mass_fraction),
             ("vertical_bending_fraction", self.vertical_bending_fraction),
             ("lateral_bending_fraction", self.lateral_bending_fraction),
@@ -329,6 +331,7 @@ impl Evaluator for TrackSectionEvaluator {
             lasl_dba: noise.lasl,
             law_dba: noise.law,
             rail_mass_kg_per_m: density * properties.area,
+            rail_area_m2: properties.area,
             rail_mass_fraction: mass_fraction,
             vertical_bending_fraction: vertical_fraction,
             lateral_bending_fraction: lateral_fraction,
@@ -411,6 +414,8 @@ mod tests {
                 assert!((total - 10.0 * parts.iter().sum::<f64>().log10()).abs() < 1e-9);
                 assert!((objectives[at("rail_mass_fraction")] - 1.0).abs() < 1e-9);
                 assert!((objectives[at("rail_mass_kg_per_m")] - 54.43).abs() < 0.1);
+                // Catalogue UIC54: 69.34 cm^2 (docs/validation.md).
+                assert!((objectives[at("rail_area_m2")] - 69.34e-4).abs() < 1e-6);
             }
             other => panic!("the base track must evaluate: {other:?}"),
         }
