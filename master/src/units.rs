@@ -27,16 +27,21 @@ impl Meaning {
     }
 }
 
+/// The wheel section genes x1..x4 (thesis Table 3.2).
+fn wheel_gene(name: &str) -> Option<Meaning> {
+    Some(match name {
+        "x1" => Meaning::new("wheel radius at the rolling circle", "m"),
+        "x2" => Meaning::new("web-to-hub fillet radius", "m"),
+        "x3" => Meaning::new("web thickness factor, thickness (1 + x3) k_thick", "-"),
+        "x4" => Meaning::new("axial offset of the hub from the rim", "m"),
+        _ => return None,
+    })
+}
+
 /// The meaning of gene `name` of `problem`.
 pub fn gene(problem: &Problem, name: &str) -> Meaning {
     match problem {
-        Problem::WheelSection(_) => match name {
-            "x1" => Meaning::new("wheel radius at the rolling circle", "m"),
-            "x2" => Meaning::new("web-to-hub fillet radius", "m"),
-            "x3" => Meaning::new("web thickness factor, thickness (1 + x3) k_thick", "-"),
-            "x4" => Meaning::new("axial offset of the hub from the rim", "m"),
-            _ => Meaning::new("gene", "-"),
-        },
+        Problem::WheelSection(_) => wheel_gene(name).unwrap_or_else(|| Meaning::new("gene", "-")),
         Problem::PerforatedWheel(_) => {
             let layer = name.get(1..).unwrap_or("");
             match name.chars().next() {
@@ -50,7 +55,7 @@ pub fn gene(problem: &Problem, name: &str) -> Meaning {
                 _ => Meaning::new("gene", "-"),
             }
         }
-        Problem::TrackSection(_) => match name {
+        Problem::TrackSection(_) => wheel_gene(name).unwrap_or_else(|| match name {
             "head_width" => Meaning::new("rail head width", "m"),
             "foot_width" => Meaning::new("rail foot width", "m"),
             "web_thickness" => Meaning::new("rail web thickness", "m"),
@@ -59,7 +64,7 @@ pub fn gene(problem: &Problem, name: &str) -> Meaning {
             "pad_loss_factor" => Meaning::new("rail pad loss factor", "-"),
             "ballast_stiffness" => Meaning::new("vertical ballast stiffness per length", "N/m^2"),
             _ => Meaning::new("gene", "-"),
-        },
+        }),
         _ => Meaning::new("decision variable", "-"),
     }
 }
@@ -78,6 +83,7 @@ pub fn quantity(name: &str) -> Option<Meaning> {
         "modes" => ("modes in the analysis band", "-"),
         "rail_mass_kg_per_m" => ("rail mass per length", "kg/m"),
         "rail_area_m2" => ("rail cross-section area", "m^2"),
+        "wheel_mass_kg" => ("wheel mass", "kg"),
         "rail_mass_fraction" => ("rail mass, fraction of UIC54's", "-"),
         "vertical_bending_fraction" => {
             ("rail vertical bending stiffness, fraction of UIC54's", "-")

@@ -7,8 +7,14 @@
 //! ballast) and the `pad_loss_factor` (both directions). Each design is evaluated on the
 //! deformable cross-section track (2.4.3) with the wheel's modes computed once; recorded:
 //! L_A,T, L_A,R, L_A,Sl, L_A,W, the rail's mass per metre and area, and its mass and
-//! bending stiffnesses as fractions of UIC54's. A profile that cannot be built is infeasible with the reason, as is one
-//! below the optional mass or vertical bending stiffness fractions of UIC54.
+//! bending stiffnesses as fractions of UIC54's. A profile that cannot be built is
+//! infeasible with the reason, as is one below the optional mass or vertical bending
+//! stiffness fractions of UIC54.
+//!
+//! With the wheel section genes `x1`..`x4` (thesis Table 3.2) in the genome as well, the
+//! wheel is searched together with the track (the thesis's future work): each design's
+//! wheel gets its own modal analysis and the EN 13979-1 death penalty (3.4), and the
+//! wheel's mass and fatigue margin are recorded too.
 
 use crate::FieldError;
 use crate::evaluation::{Evaluator, Objectives, Outcome};
@@ -22,7 +28,10 @@ use crate::wheel::modal::Mode;
 use crate::wheel::{WheelGenes, WheelSection};
 use serde::{Deserialize, Serialize};
 
-/// Genes the problem knows.
+/// The wheel section genes that make the problem a wheel + track search.
+pub const WHEEL_GENES: [&str; 4] = ["x1", "x2", "x3", "x4"];
+
+/// Track genes the problem knows.
 pub const TRACK_GENES: [&str; 7] = [
     "head_width",
     "foot_width",
@@ -96,12 +105,29 @@ impl TrackSectionConfig {
                 ));
             }
         }
-        for gene in &genes.genes {
+        let wheel_genes = genes
+            .genes
+            .iter()
+            .filter(|g| WHEEL_GENES.contains(&g.name.as_str()))
+            .count();
+        if wheel_genes != 0 && wheel_genes != 4 {
+            return Err(FieldError::new(
+                "genes",
+                format!(
+                    "the wheel is searched with all four genes x1..x4 or none, got {wheel_genes}"
+                ),
+            ));
+        }
+        for gene in genes
+            .genes
+            .iter()
+            .filter(|g| !WHEEL_GENES.contains(&g.name.as_str()))
+        {
             if !TRACK_GENES.contains(&gene.name.as_str()) {
                 return Err(FieldError::new(
                     "genes",
                     format!(
-                        "track_section has no gene {:?}; its genes: {}",
+                        "track_section has no gene {:?}; its genes: {}, and x1..x4 for the wheel",
                         gene.name,
                         TRACK_GENES.join(", ")
                     ),
@@ -136,14 +162,18 @@ impl TrackSectionConfig {
 }
 
 impl TrackSectionConfig {
-    /// The genome of the config's own track (its profile and foundation): the reference
-    /// a design is compared with.
+    /// The genome of the config's own track (its profile and foundation) and wheel
+    /// (`wheel_genome`): the reference a design is compared with.
     pub fn base_genome(&self, genes: &GenomeSchema) -> Vec<f64> {
         let track = &self.analysis.track;
         genes
             .genes
             .iter()
             .map(|g| match g.name.as_str() {
+                "x1" => self.wheel_genome[0],
+                "x2" => self.wheel_genome[1],
+                "x3" => self.wheel_genome[2],
+                "x4" => self.wheel_genome[3],
                 "head_width" => track.rail_profile.head_width,
                 "foot_width" => track.rail_profile.foot_width,
                 "web_thickness" => track.rail_profile.web_thickness,
@@ -169,6 +199,10 @@ pub struct TrackObjectives {
     pub rail_mass_fraction: f64,
     pub vertical_bending_fraction: f64,
     pub lateral_bending_fraction: f64,
+    /// The wheel's mass [kg] and EN 13979-1 margin (0 for the fixed wheel, which is not
+    /// checked).
+    pub wheel_mass_kg: f64,
+    pub fatigue_margin: f64,
 }
 
 impl Objectives for TrackObjectives {
@@ -183,6 +217,8 @@ impl Objectives for TrackObjectives {
             ("rail_mass_fraction", self.rail_mass_fraction),
             ("vertical_bending_fraction", self.vertical_bending_fraction),
             ("lateral_bending_fraction", self.lateral_bending_fraction),
+            ("wheel_mass_kg", self.wheel_mass_kg),
+            ("fatigue_margin", self.fatigue_margin),
         ]
     }
 }
@@ -191,8 +227,12 @@ impl Objectives for TrackObjectives {
 pub struct TrackSectionEvaluator {
     config: TrackSectionConfig,
     gene_names: Vec<String>,
+    /// The fixed wheel's section, modes and mass (used when the wheel genes are absent).
     section: WheelSection,
     modes: Vec<Mode>,
+    wheel_mass: f64,
+    /// Positions of x1..x4 in the genome when the wheel is searched too.
+    wheel_genes: Option<[usize; 4]>,
     uic54: SectionProperties,
 }
 
@@ -212,6 +252,12 @@ impl TrackSectionEvaluator {
             .and_then(|model| model.solve())
             .map_err(|e| FieldError::new("wheel_genome", format!("modal analysis: {e}")))?
             .modes;
+        let wheel_mass = analysis.mass(&section);
+        let position = |name: &str| genes.genes.iter().position(|g| g.name == name);
+        let wheel_genes = match WHEEL_GENES.map(position) {
+            [Some(a), Some(b), Some(c), Some(d)] => Some([a, b, c, d]),
+            _ => None,
+        };
         let uic54 = RailProfile::uic54()
             .outline()
             .map_err(|e| FieldError::new("analysis.track.rail_profile", e.to_string()))?
@@ -221,8 +267,56 @@ impl TrackSectionEvaluator {
             gene_names: genes.genes.iter().map(|g| g.name.clone()).collect(),
             section,
             modes,
+            wheel_mass,
+            wheel_genes,
             uic54,
         })
+    }
+
+    /// The design's wheel: the fixed one, or the genome's x1..x4 through its modal analysis
+    /// and the EN 13979-1 check (an unbuildable or failing wheel ends the evaluation).
+    fn wheel(
+        &self,
+        analysis: &WheelAnalysis,
+        genome: &[f64],
+    ) -> Result<(WheelSection, Vec<Mode>, f64, f64), Outcome> {
+        let Some(positions) = self.wheel_genes else {
+            return Ok((
+                self.section.clone(),
+                self.modes.clone(),
+                self.wheel_mass,
+                0.0,
+            ));
+        };
+        let genes = WheelGenes::from_genome(&positions.map(|k| genome[k]))
+            .map_err(|e| Outcome::error(e.to_string()))?;
+        let section = analysis.section(&genes).map_err(|e| Outcome::Infeasible {
+            reason: e.to_string(),
+            margin: -1.0,
+            diagnostics: Vec::new(),
+        })?;
+        let mass = analysis.mass(&section);
+        let mut analysed = analysis
+            .modal_analysis(&section)
+            .map_err(|e| Outcome::error(format!("modal analysis: {e}")))?;
+        let fatigue = analysis
+            .fatigue(&analysed.model, &mut analysed.factors)
+            .map_err(|e| Outcome::error(format!("fatigue check: {e}")))?;
+        if !fatigue.feasible {
+            return Err(Outcome::Infeasible {
+                reason: format!(
+                    "EN 13979-1: stress range {:.1} MPa reaches the permissible {:.0} MPa",
+                    fatigue.max_range / 1e6,
+                    fatigue.permissible_range / 1e6
+                ),
+                margin: fatigue.margin - 1.0,
+                diagnostics: vec![
+                    ("fatigue_margin".into(), fatigue.margin),
+                    ("wheel_mass_kg".into(), mass),
+                ],
+            });
+        }
+        Ok((section, analysed.solution.modes, mass, fatigue.margin))
     }
 
     /// The analysis config of a genome: the base with its genes applied.
@@ -314,11 +408,16 @@ impl Evaluator for TrackSectionEvaluator {
             Ok(analysis) => analysis,
             Err(e) => return Outcome::error(format!("track config: {e}")),
         };
+        // The wheel first: a design whose wheel fails costs no track.
+        let (section, modes, wheel_mass, margin) = match self.wheel(&analysis, genome) {
+            Ok(wheel) => wheel,
+            Err(outcome) => return outcome,
+        };
         let setup = match analysis.rolling_setup(&analysis.config().grid()) {
             Ok(setup) => setup,
             Err(e) => return Outcome::error(format!("track: {e}")),
         };
-        let noise = analysis.noise(&setup, &self.section, &self.modes);
+        let noise = analysis.noise(&setup, &section, &modes);
         if !noise.lat.is_finite() {
             return Outcome::error(format!(
                 "the total sound power is not finite ({})",
@@ -335,6 +434,8 @@ impl Evaluator for TrackSectionEvaluator {
             rail_mass_fraction: mass_fraction,
             vertical_bending_fraction: vertical_fraction,
             lateral_bending_fraction: lateral_fraction,
+            wheel_mass_kg: wheel_mass,
+            fatigue_margin: margin,
         }
         .feasible(Vec::new())
     }
@@ -376,6 +477,8 @@ mod tests {
                     .section(&WheelGenes::REFERENCE)
                     .unwrap(),
                 modes: Vec::new(),
+                wheel_mass: 0.0,
+                wheel_genes: None,
                 uic54: RailProfile::uic54().outline().unwrap().properties(),
             };
             e.design_config(genome)
@@ -439,6 +542,53 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
+    }
+
+    #[test]
+    fn a_wheel_and_track_genome_checks_the_wheel_first() {
+        let mut config = TrackSectionConfig::default();
+        config.analysis.modal.max_element_size = 0.03;
+        config.analysis.modal.modes = crate::wheel::modal::ModeSelection::Lowest { count: 24 };
+        config.analysis.frequency_grid = [50.0, 5000.0, 10.0];
+        config.analysis.track.deformable.max_element_size = 0.03;
+        config.analysis.track.deformable.basis_modes_per_wavenumber = 8;
+        config.analysis.track.deformable.receptance_points_per_band = Some(6);
+        let genes = GenomeSchema {
+            genes: vec![
+                gene("x1", 0.40, 0.50),
+                gene("x2", 0.0364, 0.0484),
+                GeneSpec::continuous("x3", -0.1, 0.1),
+                GeneSpec::continuous("x4", -0.27, 0.27),
+                gene("pad_stiffness", 5e8, 7e9),
+            ],
+        };
+        let evaluator = TrackSectionEvaluator::new(config, &genes).unwrap();
+        let names = TrackObjectives::names();
+        let at = |name: &str| names.iter().position(|n| n == name).unwrap();
+        // The reference wheel passes EN 13979-1 and is evaluated with its own modes.
+        match evaluator.evaluate(&[0.45, 0.0427, 0.0681, 0.03, 2.17e9]) {
+            Outcome::Feasible { objectives, .. } => {
+                assert!(objectives[at("fatigue_margin")] > 1.0);
+                assert!((objectives[at("wheel_mass_kg")] - 287.0).abs() < 5.0);
+            }
+            other => panic!("{other:?}"),
+        }
+        // A large, thin-webbed wheel fails the fatigue check: infeasible, no track built.
+        match evaluator.evaluate(&[0.50, 0.045, -0.1, -0.02, 2.17e9]) {
+            Outcome::Infeasible { reason, margin, .. } => {
+                assert!(reason.starts_with("EN 13979-1"), "{reason}");
+                assert!(margin < 0.0);
+            }
+            other => panic!("{other:?}"),
+        }
+        // Three of the four wheel genes are refused.
+        let partial = GenomeSchema {
+            genes: genes.genes[1..].to_vec(),
+        };
+        let e = TrackSectionConfig::default()
+            .validate(&partial)
+            .unwrap_err();
+        assert!(e.message.contains("x1..x4"), "{e}");
     }
 
     #[test]
