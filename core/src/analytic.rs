@@ -303,13 +303,7 @@ mod tests {
     fn schema(n: usize, lower: f64, upper: f64) -> GenomeSchema {
         GenomeSchema::new(
             (0..n)
-                .map(|i| GeneSpec {
-                    name: format!("x{i}"),
-                    lower,
-                    upper,
-                    integer: false,
-                    active_when: None,
-                })
+                .map(|i| GeneSpec::continuous(&format!("x{i}"), lower, upper))
                 .collect(),
         )
         .unwrap()
@@ -379,20 +373,8 @@ mod tests {
         assert_eq!(c, [0.0, 2.0]);
         let p = Constr::new(
             GenomeSchema::new(vec![
-                GeneSpec {
-                    name: "x1".into(),
-                    lower: 0.1,
-                    upper: 1.0,
-                    integer: false,
-                    active_when: None,
-                },
-                GeneSpec {
-                    name: "x2".into(),
-                    lower: 0.0,
-                    upper: 5.0,
-                    integer: false,
-                    active_when: None,
-                },
+                GeneSpec::continuous("x1", 0.1, 1.0),
+                GeneSpec::continuous("x2", 0.0, 5.0),
             ])
             .unwrap(),
             ConstrConfig::default(),

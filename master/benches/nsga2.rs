@@ -17,13 +17,7 @@ fn median(mut values: Vec<f64>) -> f64 {
 fn main() {
     let schema = GenomeSchema::new(
         (0..4)
-            .map(|i| GeneSpec {
-                name: format!("x{i}"),
-                lower: 0.0,
-                upper: 1.0,
-                integer: false,
-                active_when: None,
-            })
+            .map(|i| GeneSpec::continuous(&format!("x{i}"), 0.0, 1.0))
             .collect(),
     )
     .expect("genes");

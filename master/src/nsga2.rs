@@ -556,13 +556,7 @@ mod tests {
     fn unit_genes(n: usize) -> GenomeSchema {
         GenomeSchema::new(
             (0..n)
-                .map(|i| GeneSpec {
-                    name: format!("x{i}"),
-                    lower: 0.0,
-                    upper: 1.0,
-                    integer: false,
-                    active_when: None,
-                })
+                .map(|i| GeneSpec::continuous(&format!("x{i}"), 0.0, 1.0))
                 .collect(),
         )
         .unwrap()
@@ -571,13 +565,7 @@ mod tests {
     #[test]
     fn variation_keeps_bounds_and_integers() {
         let schema = GenomeSchema::new(vec![
-            GeneSpec {
-                name: "x".into(),
-                lower: -1.0,
-                upper: 2.0,
-                integer: false,
-                active_when: None,
-            },
+            GeneSpec::continuous("x", -1.0, 2.0),
             GeneSpec {
                 name: "n".into(),
                 lower: 2.0,
@@ -585,13 +573,7 @@ mod tests {
                 integer: true,
                 active_when: None,
             },
-            GeneSpec {
-                name: "fixed".into(),
-                lower: 0.5,
-                upper: 0.5,
-                integer: false,
-                active_when: None,
-            },
+            GeneSpec::continuous("fixed", 0.5, 0.5),
         ])
         .unwrap();
         let mut rng = generation_rng(7, 1);
@@ -612,14 +594,7 @@ mod tests {
     fn simulated_binary_crossover_keeps_the_parents_mean() {
         // Unbounded in effect (parents far from the bounds): the children are symmetric
         // about the parents' mean for every exchanged gene.
-        let schema = GenomeSchema::new(vec![GeneSpec {
-            name: "x".into(),
-            lower: -1e6,
-            upper: 1e6,
-            integer: false,
-            active_when: None,
-        }])
-        .unwrap();
+        let schema = GenomeSchema::new(vec![GeneSpec::continuous("x", -1e6, 1e6)]).unwrap();
         let mut rng = generation_rng(3, 0);
         for _ in 0..200 {
             let (a, b) = simulated_binary_crossover(&schema, &[0.2], &[0.9], 1.0, 20.0, &mut rng);
@@ -760,20 +735,8 @@ mod tests {
     #[test]
     fn constr_front_lies_on_the_constraint_boundary() {
         let schema = GenomeSchema::new(vec![
-            GeneSpec {
-                name: "x1".into(),
-                lower: 0.1,
-                upper: 1.0,
-                integer: false,
-                active_when: None,
-            },
-            GeneSpec {
-                name: "x2".into(),
-                lower: 0.0,
-                upper: 5.0,
-                integer: false,
-                active_when: None,
-            },
+            GeneSpec::continuous("x1", 0.1, 1.0),
+            GeneSpec::continuous("x2", 0.0, 5.0),
         ])
         .unwrap();
         let settings = Nsga2Settings::with_population(100);

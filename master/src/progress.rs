@@ -303,10 +303,22 @@ mod tests {
         progress.generation_seconds = vec![60.0, 60.0];
         progress.generation = 8;
         progress.best = Some(96.5);
-        let message = progress.message();
-        assert!(message.starts_with("best law_dba 96.5000"), "{message}");
-        // Nothing evaluated in this generation yet: no estimate for it.
         assert_eq!(progress.prefix(), "generation 8/10");
+        // Nothing evaluated in this generation yet: no estimate at all.
+        progress.done = 0;
+        let message = progress.message();
+        assert_eq!(message, "best law_dba 96.5000");
+        // 10 of 20 designs in 30 s: 30 s more for this generation, then the 2 remaining
+        // generations at the 60 s mean of the finished ones.
+        progress.done = 10;
+        progress.generation_started = Instant::now() - Duration::from_secs(30);
+        // (150 s; a stalled test thread only adds to it.)
+        let message = progress.message();
+        assert!(
+            message.starts_with("best law_dba 96.5000, at most 2 min 3")
+                && message.ends_with(" s left"),
+            "{message}"
+        );
         assert_eq!(duration(3725.0), "1 h 02 min");
         assert_eq!(duration(750.0), "12 min 30 s");
         assert_eq!(duration(42.4), "42 s");

@@ -223,40 +223,55 @@ impl Objectives for TrackObjectives {
     }
 }
 
-/// Evaluates track genomes for one wheel, whose section and modes are computed once.
+/// Where a design's wheel comes from.
+enum WheelSource {
+    /// `wheel_genome`: section, modes and mass computed once.
+    Fixed {
+        section: WheelSection,
+        modes: Vec<Mode>,
+        mass: f64,
+    },
+    /// The genome's x1..x4, at these positions: analysed per design.
+    Searched([usize; 4]),
+}
+
+/// Evaluates track genomes for a fixed wheel (its section and modes computed once) or
+/// wheel + track genomes.
 pub struct TrackSectionEvaluator {
     config: TrackSectionConfig,
     gene_names: Vec<String>,
-    /// The fixed wheel's section, modes and mass (used when the wheel genes are absent).
-    section: WheelSection,
-    modes: Vec<Mode>,
-    wheel_mass: f64,
-    /// Positions of x1..x4 in the genome when the wheel is searched too.
-    wheel_genes: Option<[usize; 4]>,
+    wheel: WheelSource,
     uic54: SectionProperties,
 }
 
 impl TrackSectionEvaluator {
-    /// The wheel's section and modes; errors name the field.
+    /// The fixed wheel's section and modes (unless the genome holds the wheel); errors
+    /// name the field.
     pub fn new(config: TrackSectionConfig, genes: &GenomeSchema) -> Result<Self, FieldError> {
         config.validate(genes)?;
-        let analysis =
-            WheelAnalysis::new(config.analysis.clone()).map_err(|e| e.within("analysis"))?;
-        let wheel = WheelGenes::from_genome(&config.wheel_genome)
-            .map_err(|e| FieldError::new("wheel_genome", e.to_string()))?;
-        let section = analysis
-            .section(&wheel)
-            .map_err(|e| FieldError::new("wheel_genome", e.to_string()))?;
-        let modes = analysis
-            .model(&section)
-            .and_then(|model| model.solve())
-            .map_err(|e| FieldError::new("wheel_genome", format!("modal analysis: {e}")))?
-            .modes;
-        let wheel_mass = analysis.mass(&section);
         let position = |name: &str| genes.genes.iter().position(|g| g.name == name);
-        let wheel_genes = match WHEEL_GENES.map(position) {
-            [Some(a), Some(b), Some(c), Some(d)] => Some([a, b, c, d]),
-            _ => None,
+        let wheel = match WHEEL_GENES.map(position) {
+            [Some(a), Some(b), Some(c), Some(d)] => WheelSource::Searched([a, b, c, d]),
+            _ => {
+                let analysis = WheelAnalysis::new(config.analysis.clone())
+                    .map_err(|e| e.within("analysis"))?;
+                let fixed = WheelGenes::from_genome(&config.wheel_genome)
+                    .map_err(|e| FieldError::new("wheel_genome", e.to_string()))?;
+                let section = analysis
+                    .section(&fixed)
+                    .map_err(|e| FieldError::new("wheel_genome", e.to_string()))?;
+                let modes = analysis
+                    .model(&section)
+                    .and_then(|model| model.solve())
+                    .map_err(|e| FieldError::new("wheel_genome", format!("modal analysis: {e}")))?
+                    .modes;
+                let mass = analysis.mass(&section);
+                WheelSource::Fixed {
+                    section,
+                    modes,
+                    mass,
+                }
+            }
         };
         let uic54 = RailProfile::uic54()
             .outline()
@@ -265,10 +280,7 @@ impl TrackSectionEvaluator {
         Ok(Self {
             config,
             gene_names: genes.genes.iter().map(|g| g.name.clone()).collect(),
-            section,
-            modes,
-            wheel_mass,
-            wheel_genes,
+            wheel,
             uic54,
         })
     }
@@ -280,13 +292,13 @@ impl TrackSectionEvaluator {
         analysis: &WheelAnalysis,
         genome: &[f64],
     ) -> Result<(WheelSection, Vec<Mode>, f64, f64), Outcome> {
-        let Some(positions) = self.wheel_genes else {
-            return Ok((
-                self.section.clone(),
-                self.modes.clone(),
-                self.wheel_mass,
-                0.0,
-            ));
+        let positions = match &self.wheel {
+            WheelSource::Fixed {
+                section,
+                modes,
+                mass,
+            } => return Ok((section.clone(), modes.clone(), *mass, 0.0)),
+            WheelSource::Searched(positions) => *positions,
         };
         let genes = WheelGenes::from_genome(&positions.map(|k| genome[k]))
             .map_err(|e| Outcome::error(e.to_string()))?;
@@ -472,13 +484,7 @@ mod tests {
             let e = TrackSectionEvaluator {
                 config: config.clone(),
                 gene_names: genes.genes.iter().map(|g| g.name.clone()).collect(),
-                section: WheelAnalysis::new(config.analysis.clone())
-                    .unwrap()
-                    .section(&WheelGenes::REFERENCE)
-                    .unwrap(),
-                modes: Vec::new(),
-                wheel_mass: 0.0,
-                wheel_genes: None,
+                wheel: WheelSource::Searched([0; 4]),
                 uic54: RailProfile::uic54().outline().unwrap().properties(),
             };
             e.design_config(genome)
