@@ -925,11 +925,42 @@ fn the_track_study_writes_table_4_15_with_the_pad_stiffness_trends() {
          basis_modes_per_wavenumber = 8\n",
     )
     .unwrap();
+    // A track_section run whose best design is Foundation 2 on the modified profile (the
+    // lateral pad and ballast at the config's ratios, within 0.3 % of Table 4.14's).
+    let run_dir = dir.join("run");
+    std::fs::create_dir_all(&run_dir).unwrap();
+    let gene = |name: &str, lower: f64, upper: f64| {
+        format!("[[genes]]\nname = \"{name}\"\nlower = {lower:e}\nupper = {upper:e}\n\n")
+    };
+    std::fs::write(
+        run_dir.join("run.toml"),
+        format!(
+            "[run]\nname = \"track\"\nobjective = \"lat_dba\"\n\n{}{}{}{}{}\
+             [problem.track_section]\nwheel_genome = [0.4314058556575437, 0.04498791769707199, \
+             0.09838436692760663, -0.019678940626367658]\n\n\
+             [problem.track_section.analysis.track]\nmodel = \"deformable\"\n",
+            gene("head_width", 0.064, 0.070),
+            gene("foot_width", 0.125, 0.140),
+            gene("pad_stiffness", 6.83e8, 6.83e9),
+            gene("pad_loss_factor", 0.1, 0.5),
+            gene("ballast_stiffness", 1e8, 2e8),
+        ),
+    )
+    .unwrap();
+    std::fs::write(
+        run_dir.join("best.json"),
+        r#"{"run_id": "track", "objective": "lat_dba", "generations": 3, "stopped": null,
+            "best": {"generation": 3, "genome": [0.064, 0.125, 2.28e9, 0.5, 1.67e8],
+            "objective": 100.0, "objectives": [], "diagnostics": []}}"#,
+    )
+    .unwrap();
     let out = dir.join("study");
     let run = master(&[
         "track-study",
         "--config",
         options.to_str().unwrap(),
+        "--design",
+        &format!("searched={}", run_dir.display()),
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -956,7 +987,18 @@ fn the_track_study_writes_table_4_15_with_the_pad_stiffness_trends() {
                 .collect()
         })
         .collect();
-    assert_eq!(rows.len(), 5, "{table}");
+    assert_eq!(rows.len(), 6, "{table}");
+    // The run's design is computed as its own case, like the Table 4.14 case it copies.
+    assert!(
+        table.lines().nth(6).unwrap().starts_with("searched,"),
+        "{table}"
+    );
+    for column in [0, 2, 4, 6] {
+        assert!(
+            (rows[5][column] - rows[3][column]).abs() < 0.05,
+            "column {column}: {table}"
+        );
+    }
     // Columns: L_A,R 0, L_A,Sl 2, L_A,W 4, L_A,T 6 (differences beside each).
     let (rail, sleeper, total) = (
         |r: &Vec<f64>| r[0],

@@ -280,18 +280,45 @@ impl RunConfig {
         }
     }
 
-    /// Reads a config file; a relative initial-population path is resolved against it.
+    /// Reads a config file; a relative initial-population or wheel outline path is resolved
+    /// against it.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
             path: path.display().to_string(),
             source,
         })?;
         let mut config = Self::parse(&text, &path.display().to_string())?;
+        let base = path.parent().unwrap_or(Path::new("."));
         if let Some(file) = &config.ga.initial_population
             && file.is_relative()
         {
-            let base = path.parent().unwrap_or(Path::new("."));
             config.ga.initial_population = Some(base.join(file));
+        }
+        // A fixed wheel outline travels to the workers as text.
+        if let Problem::TrackSection(track) = &mut config.problem
+            && let Some(wheel) = &mut track.wheel_outline
+        {
+            let read = |file: &Path| {
+                let file = base.join(file);
+                std::fs::read_to_string(&file).map_err(|source| ConfigError::Io {
+                    path: file.display().to_string(),
+                    source,
+                })
+            };
+            if let Some(file) = wheel.outline_file.take() {
+                wheel.outline = Some(read(&file)?);
+            }
+            if let Some(file) = wheel.landmarks_file.take() {
+                let origin = base.join(&file).display().to_string();
+                wheel.landmarks =
+                    Some(
+                        toml::from_str(&read(&file)?).map_err(|e| ConfigError::Parse {
+                            path: origin,
+                            message: e.to_string(),
+                        })?,
+                    );
+            }
+            config.validate()?;
         }
         Ok(config)
     }
@@ -913,6 +940,57 @@ pub(crate) mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("row 1") && err.contains("outside"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_fixed_wheel_outline_is_read_beside_the_config() {
+        use quietwheel_core::wheel::{WheelGenes, WheelTemplate};
+        let dir = std::env::temp_dir().join(format!("qw-wheel-outline-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("wheel")).unwrap();
+        let section = WheelTemplate::default()
+            .build(&WheelGenes::REFERENCE)
+            .unwrap();
+        std::fs::write(dir.join("wheel/section.outline"), section.outline.to_text()).unwrap();
+        let landmarks = toml::to_string(&section.landmarks()).unwrap();
+        std::fs::write(dir.join("wheel/landmarks.toml"), &landmarks).unwrap();
+        let track = include_str!("../../configs/track-section.toml");
+        let config_with = |files: &str| {
+            let text = format!("{track}\n[problem.track_section.wheel_outline]\n{files}");
+            let path = dir.join("run.toml");
+            std::fs::write(&path, text).unwrap();
+            RunConfig::load(&path)
+        };
+        let config = config_with(
+            "outline_file = \"wheel/section.outline\"\nlandmarks_file = \"wheel/landmarks.toml\"\n",
+        )
+        .unwrap();
+        let Problem::TrackSection(problem) = &config.problem else {
+            panic!("{:?}", config.problem);
+        };
+        let wheel = problem.wheel_outline.as_ref().unwrap();
+        assert!(wheel.outline_file.is_none() && wheel.landmarks_file.is_none());
+        let read = wheel.section().unwrap();
+        assert_eq!(read.landmarks(), section.landmarks());
+        assert!((read.volume() - section.volume()).abs() < 1e-9 * section.volume());
+        // What the run directory keeps parses again without the files.
+        assert_eq!(RunConfig::parse(&config.to_toml(), "kept").unwrap(), config);
+        // A missing file is named; landmarks that do not fit the outline name the field.
+        let missing = config_with("outline_file = \"nowhere.outline\"\n").unwrap_err();
+        assert!(missing.to_string().contains("nowhere.outline"), "{missing}");
+        std::fs::write(
+            dir.join("wheel/landmarks.toml"),
+            landmarks.replace("bore_radius = ", "bore_radius = 0.3 #"),
+        )
+        .unwrap();
+        let misfit = config_with(
+            "outline_file = \"wheel/section.outline\"\nlandmarks_file = \"wheel/landmarks.toml\"\n",
+        )
+        .unwrap_err();
+        assert!(
+            misfit.to_string().contains("wheel_outline.landmarks_file"),
+            "{misfit}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -608,6 +608,10 @@ struct TrackStudyArgs {
     /// model, rail profile and foundation are set per case.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// A further case: the best design of a `track_section` run, LABEL=RUN_DIR
+    /// (repeatable).
+    #[arg(long, value_name = "LABEL=RUN_DIR")]
+    design: Vec<String>,
     #[arg(long, default_value = "track-study")]
     out: PathBuf,
 }
@@ -626,9 +630,24 @@ impl TrackStudyArgs {
                 .map_err(|e| anyhow::anyhow!("the default wheel: {e}"))?,
         };
         let analysis = wheel_report::wheel_config_or_default(self.config.as_deref())?;
+        let designs = self
+            .design
+            .iter()
+            .enumerate()
+            .map(|(k, text)| {
+                let (label, dir) = text.split_once('=').ok_or_else(|| {
+                    ConfigError::Field(FieldError::new(
+                        "--design",
+                        format!("{text:?}: expected LABEL=RUN_DIR"),
+                    ))
+                })?;
+                quietwheel_master::track_study::run_case(label, Path::new(dir), k)
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
         let results = quietwheel_master::track_study::write_track_study(
             analysis.config(),
             genes,
+            designs,
             &self.out,
             progress,
         )?;

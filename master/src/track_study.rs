@@ -9,12 +9,17 @@
 //! Table 4.14 prints the stiffnesses of Table 4.2 under swapped headers (the reference
 //! foundation's "lateral" pad stiffness, 2.17e9 N/m^2, is Table 4.2's vertical one): every
 //! foundation here takes Table 4.2's assignment, the larger value vertical.
+//!
+//! Further cases: the best designs of `track_section` runs (their wheel, rail profile and
+//! foundation), computed with the same options beside the thesis's five.
 
+use crate::config::RunConfig;
 use crate::plot::{LineChart, Series};
 use crate::progress::{ProgressMode, StepProgress};
 use crate::store::write_atomic;
 use crate::wheel_report::{band_series, write_noise_report};
 use anyhow::{Context, Result};
+use quietwheel_core::Problem;
 use quietwheel_core::acoustics::wheel_noise::WheelNoise;
 use quietwheel_core::pipeline::analysis::WheelAnalysis;
 use quietwheel_core::pipeline::wheel_section::WheelProblemConfig;
@@ -29,6 +34,7 @@ use std::path::Path;
 /// assignment): pad and ballast stiffness [N/m^2] vertical and lateral, their loss factors.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Foundation {
+    /// Its name in Table 4.14 (empty for a run's design).
     pub name: &'static str,
     pub pad_vertical: f64,
     pub pad_lateral: f64,
@@ -131,6 +137,41 @@ pub fn cases(best: WheelGenes) -> Vec<Case> {
     cases
 }
 
+/// The best design of the `track_section` run in `run_dir` as a case labelled `label`:
+/// its wheel (genome or the config's `wheel_genome`), rail profile and foundation.
+pub fn run_case(label: &str, run_dir: &Path, index: usize) -> Result<Case> {
+    let config = RunConfig::load(&run_dir.join("run.toml"))
+        .with_context(|| format!("{label}: the run config in {}", run_dir.display()))?;
+    let Problem::TrackSection(problem) = &config.problem else {
+        anyhow::bail!("{label}: {} is not a track_section run", run_dir.display());
+    };
+    let genome = crate::front_report::best_genome(run_dir)?;
+    let genes = config.evaluation().genes;
+    let wheel = problem.design_wheel(&genes, &genome).ok_or_else(|| {
+        anyhow::anyhow!("{label}: the run's wheel is an outline; track-study takes wheel genes")
+    })?;
+    let design = problem.design_config(&genes, &genome);
+    let (vertical, lateral) = (
+        &design.track.foundation.vertical,
+        &design.track.foundation.lateral,
+    );
+    Ok(Case {
+        label: label.to_string(),
+        directory: format!("design_{index}"),
+        genes: WheelGenes::from_genome(&wheel).map_err(|e| anyhow::anyhow!("{label}: {e}"))?,
+        rail: design.track.rail_profile.clone(),
+        foundation: Foundation {
+            name: "",
+            pad_vertical: vertical.pad_stiffness,
+            pad_lateral: lateral.pad_stiffness,
+            pad_loss_factor: vertical.pad_loss_factor,
+            ballast_vertical: vertical.ballast_stiffness,
+            ballast_lateral: lateral.ballast_stiffness,
+            ballast_loss_factor: vertical.ballast_loss_factor,
+        },
+    })
+}
+
 /// The levels of one computed case.
 pub struct CaseResult {
     pub label: String,
@@ -150,17 +191,20 @@ pub fn case_config(base: &WheelProblemConfig, case: &Case) -> WheelProblemConfig
     config
 }
 
-/// Runs the five cases (each with its own noise report in `out/<case>/`) and writes
+/// Runs the five cases and then `designs` (each with its own noise report in
+/// `out/<case>/`) and writes
 /// `table_4_15.csv`, `table_4_15.md` and the figures `rail_swl.svg`, `sleeper_swl.svg`,
 /// `total_swl.svg` (Figs. 4.28a, 4.28b, 4.29) into `out`.
 pub fn write_track_study(
     base: &WheelProblemConfig,
     best: WheelGenes,
+    designs: Vec<Case>,
     out: &Path,
     progress: ProgressMode,
 ) -> Result<Vec<CaseResult>> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let cases = cases(best);
+    let mut cases = cases(best);
+    cases.extend(designs);
     let mut steps = StepProgress::new(progress, "track study", cases.len());
     let mut results = Vec::new();
     for case in &cases {
@@ -283,12 +327,16 @@ fn table_markdown(results: &[CaseResult]) -> String {
         for (v, d) in row.ours.iter().zip(&row.differences) {
             let _ = write!(md, " {v:.2} | {d:+.2} |");
         }
-        let _ = writeln!(
-            md,
-            " {:.2} | {:+.2} |",
-            row.thesis[3],
-            row.thesis[3] - THESIS_TABLE_4_15[0][3]
-        );
+        if row.thesis[3].is_finite() {
+            let _ = writeln!(
+                md,
+                " {:.2} | {:+.2} |",
+                row.thesis[3],
+                row.thesis[3] - THESIS_TABLE_4_15[0][3]
+            );
+        } else {
+            let _ = writeln!(md, " | |");
+        }
     }
     md
 }

@@ -11,7 +11,8 @@
 //!
 //! Two deviations from 2.6.2.3, both forced by numerics and checked in the tests:
 //! * The strengths are the least-squares fit of the normal velocity over S (weighted by
-//!   the surface length; columns scaled to unit norm, Tikhonov-filtered SVD), not the
+//!   the surface length; columns scaled to unit norm, Tikhonov-regularised, by Householder
+//!   QR), not the
 //!   projection on the source pressures of Eq. 2.130, which is numerically singular for
 //!   the 100+ triplets a rail needs (it returned negative powers).
 //! * The triplets sit on a curve inside the surface (every few millimetres along it, at
@@ -23,6 +24,7 @@
 //!   aspect ratio, the rail's powers change by less than 0.5 dB from 5 to 2 mm spacing).
 
 use crate::geometry::{SourceBox, SurfacePoint};
+use faer::linalg::solvers::{Qr, SolveLstsq};
 use faer::{Mat, c64};
 use num_complex::Complex64;
 
@@ -115,16 +117,110 @@ const FAR_FIELD_ANGLES: usize = 256;
 /// Tikhonov parameter relative to the largest singular value of the (column-scaled) fit.
 const REGULARISATION: f64 = 1e-10;
 
+/// The largest singular value of `matrix` with its columns scaled by `column_scale`, by
+/// power iteration on its normal matrix (to 0.1 %: it only sets the regularisation).
+fn largest_singular_value(matrix: &Mat<c64>, column_scale: &[f64]) -> f64 {
+    let n = column_scale.len();
+    let mut x = Mat::<c64>::from_fn(n, 1, |i, _| c64::from(1.0 + (i % 7) as f64 / 7.0));
+    let mut estimate = 0.0;
+    for _ in 0..100 {
+        let scaled = Mat::<c64>::from_fn(n, 1, |i, _| x[(i, 0)] * column_scale[i]);
+        let image = matrix * &scaled;
+        let back = matrix.adjoint() * &image;
+        let normal = Mat::<c64>::from_fn(n, 1, |i, _| back[(i, 0)] * column_scale[i]);
+        let norm = normal.norm_l2();
+        if !(norm.is_finite() && norm > 0.0) {
+            return 0.0;
+        }
+        let next = (norm / x.norm_l2()).sqrt();
+        x = Mat::<c64>::from_fn(n, 1, |i, _| normal[(i, 0)] / norm);
+        if (next - estimate).abs() <= 1e-3 * next {
+            return next;
+        }
+        estimate = next;
+    }
+    estimate
+}
+
+/// The smallest singular value of the upper triangular `r` (that of the matrix it is the R
+/// factor of), by inverse iteration on R^H R (to 1 %: it only decides the regularisation).
+fn smallest_singular_value(r: faer::MatRef<'_, c64>) -> f64 {
+    use faer::linalg::triangular_solve::{
+        solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+    };
+    let n = r.ncols();
+    let mut x = Mat::<c64>::from_fn(n, 1, |i, _| c64::from(1.0 + (i % 5) as f64 / 5.0));
+    let mut estimate = f64::INFINITY;
+    for _ in 0..50 {
+        let mut y = x.clone();
+        solve_lower_triangular_in_place(r.adjoint(), y.as_mut(), faer::Par::Seq);
+        solve_upper_triangular_in_place(r, y.as_mut(), faer::Par::Seq);
+        let norm = y.norm_l2();
+        if !(norm.is_finite() && norm > 0.0) {
+            return 0.0;
+        }
+        // |(R^H R)^-1 x| / |x| tends to 1 / sigma_min^2.
+        let next = (x.norm_l2() / norm).sqrt();
+        x = Mat::<c64>::from_fn(n, 1, |i, _| y[(i, 0)] / norm);
+        if (next - estimate).abs() <= 1e-2 * next {
+            return next;
+        }
+        estimate = next;
+    }
+    estimate
+}
+
+/// Condition number up to which the fit is solved without the Tikhonov term: at most
+/// lambda / sigma_min = 1e-2 there, so no filter factor s^2 / (s^2 + lambda^2) is below
+/// 0.9999 and the two solutions agree to 1e-4.
+const PLAIN_CONDITION: f64 = 1e8;
+
+/// How the least-squares fit is solved.
+enum FitFactors {
+    /// QR of the column-scaled gradient matrix A: conditioned well enough that the Tikhonov
+    /// term would change nothing.
+    Plain(Qr<c64>),
+    /// QR of A stacked on lambda I: min |A x - b|^2 + lambda^2 |x|^2 as one least-squares
+    /// problem (the SVD's filter s / (s^2 + lambda^2) gives the same strengths at several
+    /// times the cost; test `tikhonov_qr_equals_the_filtered_svd`).
+    Regularised(Qr<c64>),
+}
+
+/// Factors the fit of `gradient` with its columns scaled by `column_scale`.
+fn fit_factors(gradient: &Mat<c64>, column_scale: &[f64]) -> FitFactors {
+    let (points, unknowns) = (gradient.nrows(), column_scale.len());
+    let scaled = Mat::<c64>::from_fn(points, unknowns, |i, j| gradient[(i, j)] * column_scale[j]);
+    let largest = largest_singular_value(gradient, column_scale);
+    if points >= unknowns {
+        let plain = scaled.qr();
+        let smallest = smallest_singular_value(plain.thin_R());
+        if smallest > 0.0 && largest / smallest <= PLAIN_CONDITION {
+            return FitFactors::Plain(plain);
+        }
+    }
+    let lambda = REGULARISATION * largest;
+    let augmented = Mat::<c64>::from_fn(points + unknowns, unknowns, |i, j| {
+        if i < points {
+            scaled[(i, j)]
+        } else if i - points == j {
+            c64::from(lambda)
+        } else {
+            c64::from(0.0)
+        }
+    });
+    FitFactors::Regularised(augmented.qr())
+}
+
 /// The equivalent-source problem of one body at one frequency, decomposed once and solved
 /// for any number of surface velocity patterns.
 pub struct EquivalentSources {
     /// Normal pressure gradients gamma, rows scaled by the square root of the weight.
     gradient: Mat<c64>,
     weights: Vec<f64>,
-    /// Thin SVD of the weighted gradient matrix: U^H, the kept 1 / sigma, V.
-    u_adjoint: Mat<c64>,
-    inverse_singular: Vec<f64>,
-    v: Mat<c64>,
+    /// The fit's QR factors; `None` for a non-finite matrix.
+    factors: Option<FitFactors>,
+    /// The unit-norm scaling of the gradient's columns, folded back into the strengths.
+    column_scale: Vec<f64>,
     sources: Vec<[f64; 2]>,
     wavenumber: f64,
     omega: f64,
@@ -142,7 +238,6 @@ impl EquivalentSources {
     ) -> Self {
         let k = omega / sound_speed;
         let (points, unknowns) = (surface.len(), 3 * sources.len());
-        let mut pressure = Mat::<c64>::zeros(points, unknowns);
         let mut gradient = Mat::<c64>::zeros(points, unknowns);
         for (i, p) in surface.iter().enumerate() {
             let root_weight = p.weight.sqrt();
@@ -155,9 +250,6 @@ impl EquivalentSources {
                 let (n_r, n_t) = (dot([cos, sin]), dot([-sin, cos]));
                 // Eq. 2.123-2.129 with d/dr H_1(kr) = k (H_0 - H_2) / 2.
                 let d_h1 = (h0 - h2) * (k / 2.0);
-                pressure[(i, 3 * m)] = h0;
-                pressure[(i, 3 * m + 1)] = h1 * cos;
-                pressure[(i, 3 * m + 2)] = h1 * sin;
                 gradient[(i, 3 * m)] = -h1 * (k * n_r * root_weight);
                 gradient[(i, 3 * m + 1)] = (d_h1 * cos * n_r - h1 * (sin / r) * n_t) * root_weight;
                 gradient[(i, 3 * m + 2)] = (d_h1 * sin * n_r + h1 * (cos / r) * n_t) * root_weight;
@@ -177,34 +269,13 @@ impl EquivalentSources {
                 if norm > 0.0 { 1.0 / norm } else { 0.0 }
             })
             .collect();
-        let scaled =
-            Mat::<c64>::from_fn(points, unknowns, |i, j| gradient[(i, j)] * column_scale[j]);
-        let (u_adjoint, inverse_singular, v) = match scaled.thin_svd() {
-            Ok(svd) => {
-                let singular: Vec<f64> = svd.S().column_vector().iter().map(|s| s.re).collect();
-                let largest = singular.iter().copied().fold(0.0, f64::max);
-                // Tikhonov filter factors s / (s^2 + lambda^2).
-                let lambda = REGULARISATION * largest;
-                let inverse = singular
-                    .iter()
-                    .map(|&s| s / (s * s + lambda * lambda))
-                    .collect();
-                // V with the column scaling folded in: strengths = diag(scale) V F U^H b,
-                // F the filter factors.
-                let v = Mat::<c64>::from_fn(unknowns, singular.len(), |i, j| {
-                    svd.V()[(i, j)] * column_scale[i]
-                });
-                (svd.U().adjoint().to_owned(), inverse, v)
-            }
-            // No decomposition (non-finite input): no sources, no power.
-            Err(_) => (Mat::zeros(0, points), Vec::new(), Mat::zeros(unknowns, 0)),
-        };
+        let finite = (0..unknowns).all(|j| gradient.col(j).iter().all(|x| x.is_finite()));
+        let factors = finite.then(|| fit_factors(&gradient, &column_scale));
         Self {
             gradient,
             weights,
-            u_adjoint,
-            inverse_singular,
-            v,
+            factors,
+            column_scale,
             sources: sources.to_vec(),
             wavenumber: k,
             omega,
@@ -217,31 +288,36 @@ impl EquivalentSources {
         self.solve(velocities).0
     }
 
-    /// Power of the sources with strengths `strengths` (A_1, A_2, A_3 per triplet) through a
-    /// circle at infinity: with H_n(kr) ~ sqrt(2 / (pi k r)) exp(-i (kr - n pi / 2 - pi / 4)),
+    /// Powers of the sources with strengths `strengths` (columns; A_1, A_2, A_3 per triplet)
+    /// through a circle at infinity: with
+    /// H_n(kr) ~ sqrt(2 / (pi k r)) exp(-i (kr - n pi / 2 - pi / 4)),
     /// W' = 1 / (2 rho c) (2 / (pi k)) int |sum_m exp(i k r^ . x_m)
-    /// (A_1 + i A_2 cos t + i A_3 sin t)|^2 dt.
-    fn far_field_power(&self, strengths: impl Iterator<Item = c64>) -> f64 {
-        let a: Vec<c64> = strengths.collect();
+    /// (A_1 + i A_2 cos t + i A_3 sin t)|^2 dt; the far-field amplitudes of all columns are
+    /// one matrix product.
+    fn far_field_powers(&self, strengths: &Mat<c64>) -> Vec<f64> {
         let k = self.wavenumber;
         let sound_speed = self.omega / k;
-        let (mut sum, i) = (0.0, c64::new(0.0, 1.0));
+        let i = c64::new(0.0, 1.0);
+        let mut far_field = Mat::<c64>::zeros(FAR_FIELD_ANGLES, 3 * self.sources.len());
         for step in 0..FAR_FIELD_ANGLES {
             let t = 2.0 * std::f64::consts::PI * step as f64 / FAR_FIELD_ANGLES as f64;
-            let (cos, sin) = (t.cos(), t.sin());
-            let amplitude: c64 = self
-                .sources
-                .iter()
-                .enumerate()
-                .map(|(m, s)| {
-                    let phase = c64::new(0.0, k * (s[0] * cos + s[1] * sin)).exp();
-                    phase * (a[3 * m] + i * (a[3 * m + 1] * cos + a[3 * m + 2] * sin))
-                })
-                .sum();
-            sum += amplitude.norm_sqr();
+            let (sin, cos) = t.sin_cos();
+            for (m, s) in self.sources.iter().enumerate() {
+                let phase = c64::new(0.0, k * (s[0] * cos + s[1] * sin)).exp();
+                far_field[(step, 3 * m)] = phase;
+                far_field[(step, 3 * m + 1)] = phase * i * cos;
+                far_field[(step, 3 * m + 2)] = phase * i * sin;
+            }
         }
-        let integral = sum * 2.0 * std::f64::consts::PI / FAR_FIELD_ANGLES as f64;
-        integral / (2.0 * self.air_density * sound_speed) * 2.0 / (std::f64::consts::PI * k)
+        let amplitudes = &far_field * strengths;
+        let scale = 2.0 * std::f64::consts::PI
+            / FAR_FIELD_ANGLES as f64
+            / (2.0 * self.air_density * sound_speed)
+            * 2.0
+            / (std::f64::consts::PI * k);
+        (0..strengths.ncols())
+            .map(|j| scale * amplitudes.col(j).iter().map(|a| a.norm_sqr()).sum::<f64>())
+            .collect()
     }
 
     /// The relative rms error of the fitted normal velocity over the surface, per column.
@@ -249,25 +325,33 @@ impl EquivalentSources {
         self.solve(velocities).1
     }
 
+    /// The triplet strengths fitting the weighted normal pressure gradients `target`.
+    fn strengths(&self, target: &Mat<c64>) -> Mat<c64> {
+        let (points, unknowns) = (self.gradient.nrows(), self.column_scale.len());
+        let solved = |factors: &Qr<c64>, rows: usize| {
+            let mut rhs = Mat::<c64>::zeros(rows, target.ncols());
+            rhs.as_mut().subrows_mut(0, points).copy_from(target);
+            factors.solve_lstsq_in_place(&mut rhs);
+            Mat::<c64>::from_fn(unknowns, target.ncols(), |i, j| {
+                rhs[(i, j)] * self.column_scale[i]
+            })
+        };
+        match &self.factors {
+            Some(FitFactors::Plain(factors)) => solved(factors, points),
+            Some(FitFactors::Regularised(factors)) => solved(factors, points + unknowns),
+            None => Mat::zeros(unknowns, target.ncols()),
+        }
+    }
+
     fn solve(&self, velocities: &Mat<c64>) -> (Vec<f64>, Vec<f64>) {
         let scale = c64::new(0.0, -self.omega * self.air_density);
         let target = Mat::<c64>::from_fn(velocities.nrows(), velocities.ncols(), |i, j| {
             velocities[(i, j)] * (self.weights[i].sqrt() * scale)
         });
-        let mut projected = &self.u_adjoint * &target;
-        for (i, inverse) in self.inverse_singular.iter().enumerate() {
-            for j in 0..projected.ncols() {
-                projected[(i, j)] *= *inverse;
-            }
-        }
-        let strengths = &self.v * &projected;
+        let strengths = self.strengths(&target);
         let fitted = &self.gradient * &strengths;
-        let columns = 0..velocities.ncols();
-        let powers = columns
-            .clone()
-            .map(|j| self.far_field_power(strengths.col(j).iter().copied()))
-            .collect();
-        let errors = columns
+        let powers = self.far_field_powers(&strengths);
+        let errors = (0..velocities.ncols())
             .map(|j| {
                 let (mut residual, mut norm) = (0.0, 0.0);
                 for i in 0..velocities.nrows() {
@@ -379,6 +463,84 @@ mod tests {
                 }
             })
             .collect()
+    }
+
+    #[test]
+    fn tikhonov_qr_equals_the_filtered_svd() {
+        // A 140 x 10 mm strip with offset sources every 2.5 mm (a well-conditioned fit,
+        // solved by plain QR), and the same sources with a second triplet 1 um beside each
+        // (condition number beyond 1e10 after column scaling: QR of A over lambda I).
+        // Either way the strengths are those of the SVD filter s / (s^2 + lambda^2): two
+        // formulations of the same Tikhonov solution.
+        let (w, t) = (0.14, 0.01);
+        let surface = rectangle_surface([-w / 2.0, w / 2.0], [-t / 2.0, t / 2.0], 200);
+        let patterns = Mat::<c64>::from_fn(surface.len(), 3, |i, j| {
+            let p = &surface[i];
+            c64::from(match j {
+                0 => p.normal[1],
+                1 => p.normal[0],
+                _ => p.normal[1] * (PI * p.position[0] / w).cos(),
+            })
+        });
+        let offset = offset_sources(&surface, 0.0025, 0.5);
+        let doubled: Vec<[f64; 2]> = offset
+            .iter()
+            .flat_map(|s| [*s, [s[0] + 1e-6, s[1]]])
+            .collect();
+        for (sources, regularised) in [(offset, false), (doubled, true)] {
+            for f in [100.0, 5000.0] {
+                let omega = 2.0 * PI * f;
+                let esm = EquivalentSources::new(&surface, &sources, omega, C, RHO);
+                let scale = c64::new(0.0, -omega * RHO);
+                let target = Mat::<c64>::from_fn(surface.len(), 3, |i, j| {
+                    patterns[(i, j)] * (esm.weights[i].sqrt() * scale)
+                });
+                let scaled =
+                    Mat::<c64>::from_fn(esm.gradient.nrows(), esm.gradient.ncols(), |i, j| {
+                        esm.gradient[(i, j)] * esm.column_scale[j]
+                    });
+                let svd = scaled.thin_svd().unwrap();
+                let singular: Vec<f64> = svd.S().column_vector().iter().map(|s| s.re).collect();
+                let condition = singular[0] / singular[singular.len() - 1];
+                assert_eq!(
+                    matches!(esm.factors, Some(FitFactors::Regularised(_))),
+                    regularised,
+                    "{} sources, {f} Hz: condition number {condition:e}",
+                    sources.len()
+                );
+                assert!(
+                    (condition > 1e10) == regularised
+                        && (condition < PLAIN_CONDITION) != regularised,
+                    "{} sources, {f} Hz: condition number {condition:e}",
+                    sources.len()
+                );
+                let lambda = REGULARISATION * singular[0];
+                let projected = svd.U().adjoint() * &target;
+                let filtered = Mat::<c64>::from_fn(singular.len(), 3, |i, j| {
+                    projected[(i, j)] * (singular[i] / (singular[i].powi(2) + lambda * lambda))
+                });
+                let unscaled = svd.V() * &filtered;
+                let by_svd = Mat::<c64>::from_fn(unscaled.nrows(), 3, |i, j| {
+                    unscaled[(i, j)] * esm.column_scale[i]
+                });
+                let (qr, svd) = (
+                    esm.far_field_powers(&esm.strengths(&target)),
+                    esm.far_field_powers(&by_svd),
+                );
+                // Where the fit is singular (condition number 1e16), rounding in its null
+                // space is amplified up to 1 / lambda differently by the two
+                // factorisations: up to 0.19 dB here, against 1e-8 dB when well-conditioned.
+                let tolerance = if regularised { 0.25 } else { 1e-6 };
+                for j in 0..3 {
+                    let difference = 10.0 * (qr[j] / svd[j]).log10();
+                    assert!(
+                        difference.abs() < tolerance,
+                        "{} sources, {f} Hz, pattern {j}: {difference} dB",
+                        sources.len()
+                    );
+                }
+            }
+        }
     }
 
     #[test]

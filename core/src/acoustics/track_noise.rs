@@ -154,6 +154,29 @@ fn sleeper_power(
     rms_powers(&surface, &sources, air, omega, &velocity)[0]
 }
 
+/// Sleeper power tables kept at most.
+static SLEEPER_POWERS: ProcessCache<Vec<f64>> = ProcessCache::new(8);
+
+/// [`sleeper_power`] on every frequency of `grid` [Hz]: it depends on the sleeper block and
+/// the air only, so a search over rails and pads computes it once per process.
+fn sleeper_powers(
+    config: &TrackConfig,
+    options: &TrackRadiationOptions,
+    air: Air,
+    grid: &[f64],
+) -> Result<Arc<Vec<f64>>, TrackError> {
+    let key = format!(
+        "{:?}|{}|{air:?}|{grid:?}",
+        config.sleeper, options.sleeper_source_spacing
+    );
+    SLEEPER_POWERS.get_or_compute(key, || {
+        Ok(grid
+            .iter()
+            .map(|&f| sleeper_power(config, options, air, 2.0 * PI * f))
+            .collect())
+    })
+}
+
 /// Rms powers per unit length [W/m] of the velocity patterns (columns) on `surface`.
 fn rms_powers(
     surface: &[SurfacePoint],
@@ -197,7 +220,8 @@ struct RailSurface {
     sources: Vec<[f64; 2]>,
 }
 
-fn compute_radiation(
+/// Computes Q_r and Q_sl without the cache.
+pub fn compute_radiation(
     config: &TrackConfig,
     air: Air,
     frequencies_hz: &[f64],
@@ -215,7 +239,7 @@ fn compute_radiation(
     let ratio = config.sleeper.width / config.foundation.sleeper_spacing;
     let mut rail = Vec::with_capacity(grid.len());
     let mut sleeper = Vec::with_capacity(grid.len());
-    match TrackDynamics::new(config)? {
+    match TrackDynamics::shared(config)?.as_ref() {
         TrackDynamics::Deformable(track) => {
             let RailSurface {
                 points: surface,
@@ -228,7 +252,8 @@ fn compute_radiation(
                 Mat::<c64>::from_fn(real_basis.nrows(), real_basis.ncols(), |i, j| {
                     c64::from(real_basis[(i, j)])
                 });
-            for &f in &grid {
+            let sleeper_powers = sleeper_powers(config, options, air, &grid)?;
+            for (&f, &w_sleeper) in grid.iter().zip(sleeper_powers.iter()) {
                 let omega = 2.0 * PI * f;
                 let k_air = omega / air.sound_speed;
                 let waves = track.solve(f)?;
@@ -244,7 +269,6 @@ fn compute_radiation(
                         displacement[(i, j)] * c64::new(0.0, omega)
                     });
                 let powers = rms_powers(&surface, &sources, air, omega, &velocity);
-                let w_sleeper = sleeper_power(config, options, air, omega);
                 let (mut qr, mut qs) = (ZERO_FORM, ZERO_FORM);
                 for (j, &n) in order.iter().enumerate() {
                     let k = waves.wavenumbers[n];
@@ -282,11 +306,11 @@ fn compute_radiation(
                 // Column 0: vertical (y) translation, column 1: lateral (x).
                 c64::from(surface[i].normal[1 - d])
             });
-            for &f in &grid {
+            let sleeper_powers = sleeper_powers(config, options, air, &grid)?;
+            for (&f, &w_sleeper) in grid.iter().zip(sleeper_powers.iter()) {
                 let omega = 2.0 * PI * f;
                 let k_air = omega / air.sound_speed;
                 let powers = rms_powers(&surface, &sources, air, omega, &rigid);
-                let w_sleeper = sleeper_power(config, options, air, omega);
                 let (mut qr, mut qs) = (ZERO_FORM, ZERO_FORM);
                 for (d, beam) in [&beams.vertical, &beams.lateral].into_iter().enumerate() {
                     let transmission = beam.sleeper_transmission(omega).norm_sqr();

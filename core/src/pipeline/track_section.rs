@@ -11,6 +11,10 @@
 //! infeasible with the reason, as is one below the optional mass or vertical bending
 //! stiffness fractions of UIC54.
 //!
+//! The fixed wheel is `wheel_genome` (the parametric section of Table 3.2) or, when given,
+//! `wheel_outline`: any section outline with its landmarks, as the `modal` command reads
+//! them (a run config names the files; the master embeds their text for the workers).
+//!
 //! With the wheel section genes `x1`..`x4` (thesis Table 3.2) in the genome as well, the
 //! wheel is searched together with the track (the thesis's future work): each design's
 //! wheel gets its own modal analysis and the EN 13979-1 death penalty (3.4), and the
@@ -19,14 +23,17 @@
 use crate::FieldError;
 use crate::evaluation::{Evaluator, Objectives, Outcome};
 use crate::genome::GenomeSchema;
+use crate::geometry::Outline;
 use crate::geometry::outline::SectionProperties;
 use crate::pipeline::analysis::WheelAnalysis;
 use crate::pipeline::wheel_section::WheelProblemConfig;
 use crate::track::TrackModel;
 use crate::track::rail_profile::RailProfile;
 use crate::wheel::modal::Mode;
+use crate::wheel::section::SectionLandmarks;
 use crate::wheel::{WheelGenes, WheelSection};
 use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
 
 /// The wheel section genes that make the problem a wheel + track search.
 pub const WHEEL_GENES: [&str; 4] = ["x1", "x2", "x3", "x4"];
@@ -49,6 +56,9 @@ pub struct TrackSectionConfig {
     /// The wheel (genes x1..x4 of the parametric section; default: the thesis's reference).
     #[serde(default = "reference_wheel")]
     pub wheel_genome: [f64; 4],
+    /// A fixed wheel from an outline instead of `wheel_genome`.
+    #[serde(default)]
+    pub wheel_outline: Option<WheelOutline>,
     /// Wheel, modal, rolling, roughness and base track options; the track model is the
     /// deformable one.
     #[serde(default)]
@@ -62,6 +72,54 @@ pub struct TrackSectionConfig {
     pub min_vertical_bending_fraction: Option<f64>,
 }
 
+/// A fixed wheel given by its section outline (format: docs/wheel-geometry.md) and
+/// landmarks, as the `modal` command writes and reads them: in a run config by their files
+/// (relative to it), which the master reads into `outline` and `landmarks` for the workers.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WheelOutline {
+    #[serde(default)]
+    pub outline_file: Option<PathBuf>,
+    #[serde(default)]
+    pub landmarks_file: Option<PathBuf>,
+    /// The outline file's text.
+    #[serde(default)]
+    pub outline: Option<String>,
+    /// Bore, radii, rings and contact point of the outline.
+    #[serde(default)]
+    pub landmarks: Option<SectionLandmarks>,
+}
+
+impl WheelOutline {
+    /// Whether the files named are still to be read (by the master).
+    pub fn unread(&self) -> bool {
+        (self.outline.is_none() && self.outline_file.is_some())
+            || (self.landmarks.is_none() && self.landmarks_file.is_some())
+    }
+
+    /// The section, its outline and landmarks checked against each other.
+    pub fn section(&self) -> Result<WheelSection, FieldError> {
+        let missing = |field: &str, what: &str| {
+            FieldError::new(
+                format!("wheel_outline.{field}"),
+                format!("names the {what} file (a run config's files are read by the master)"),
+            )
+        };
+        let text = self
+            .outline
+            .as_deref()
+            .ok_or_else(|| missing("outline_file", "outline"))?;
+        let landmarks = self
+            .landmarks
+            .as_ref()
+            .ok_or_else(|| missing("landmarks_file", "landmarks"))?;
+        let outline = Outline::parse(text)
+            .map_err(|e| FieldError::new("wheel_outline.outline_file", e.to_string()))?;
+        WheelSection::from_outline(outline, landmarks)
+            .map_err(|e| FieldError::new("wheel_outline.landmarks_file", e.to_string()))
+    }
+}
+
 fn reference_wheel() -> [f64; 4] {
     WheelGenes::REFERENCE.to_genome()
 }
@@ -72,6 +130,7 @@ impl Default for TrackSectionConfig {
         analysis.track.model = TrackModel::Deformable;
         Self {
             wheel_genome: reference_wheel(),
+            wheel_outline: None,
             analysis,
             min_mass_fraction: None,
             min_vertical_bending_fraction: None,
@@ -110,6 +169,17 @@ impl TrackSectionConfig {
             .iter()
             .filter(|g| WHEEL_GENES.contains(&g.name.as_str()))
             .count();
+        if let Some(wheel) = &self.wheel_outline
+            && !wheel.unread()
+        {
+            wheel.section()?;
+        }
+        if wheel_genes != 0 && self.wheel_outline.is_some() {
+            return Err(FieldError::new(
+                "wheel_outline",
+                "fixes the wheel: give it or the wheel genes x1..x4, not both",
+            ));
+        }
         if wheel_genes != 0 && wheel_genes != 4 {
             return Err(FieldError::new(
                 "genes",
@@ -185,6 +255,53 @@ impl TrackSectionConfig {
             })
             .collect()
     }
+
+    /// The analysis config of `genome` (genes named by `genes`): the base with its track
+    /// genes applied.
+    pub fn design_config(&self, genes: &GenomeSchema, genome: &[f64]) -> WheelProblemConfig {
+        let mut config = self.analysis.clone();
+        let track = &mut config.track;
+        track.rail_outline = None;
+        let vertical = track.foundation.vertical.clone();
+        let lateral = track.foundation.lateral.clone();
+        for (gene, &value) in genes.genes.iter().zip(genome) {
+            match gene.name.as_str() {
+                "head_width" => track.rail_profile.head_width = value,
+                "foot_width" => track.rail_profile.foot_width = value,
+                "web_thickness" => track.rail_profile.web_thickness = value,
+                "head_depth" => track.rail_profile.head_depth = value,
+                "pad_stiffness" => {
+                    track.foundation.vertical.pad_stiffness = value;
+                    track.foundation.lateral.pad_stiffness =
+                        value * lateral.pad_stiffness / vertical.pad_stiffness;
+                }
+                "ballast_stiffness" => {
+                    track.foundation.vertical.ballast_stiffness = value;
+                    track.foundation.lateral.ballast_stiffness =
+                        value * lateral.ballast_stiffness / vertical.ballast_stiffness;
+                }
+                "pad_loss_factor" => {
+                    track.foundation.vertical.pad_loss_factor = value;
+                    track.foundation.lateral.pad_loss_factor = value;
+                }
+                _ => {}
+            }
+        }
+        config
+    }
+
+    /// The wheel of `genome`: its x1..x4 when the genome holds them, else `wheel_genome`;
+    /// `None` for a wheel given by its outline.
+    pub fn design_wheel(&self, genes: &GenomeSchema, genome: &[f64]) -> Option<Vec<f64>> {
+        let position = |name: &str| genes.genes.iter().position(|g| g.name == name);
+        match WHEEL_GENES.map(position) {
+            [Some(a), Some(b), Some(c), Some(d)] => Some([a, b, c, d].map(|k| genome[k]).to_vec()),
+            _ => self
+                .wheel_outline
+                .is_none()
+                .then(|| self.wheel_genome.to_vec()),
+        }
+    }
 }
 
 /// The objectives of a feasible track design.
@@ -239,7 +356,7 @@ enum WheelSource {
 /// wheel + track genomes.
 pub struct TrackSectionEvaluator {
     config: TrackSectionConfig,
-    gene_names: Vec<String>,
+    genes: GenomeSchema,
     wheel: WheelSource,
     uic54: SectionProperties,
 }
@@ -255,15 +372,21 @@ impl TrackSectionEvaluator {
             _ => {
                 let analysis = WheelAnalysis::new(config.analysis.clone())
                     .map_err(|e| e.within("analysis"))?;
-                let fixed = WheelGenes::from_genome(&config.wheel_genome)
-                    .map_err(|e| FieldError::new("wheel_genome", e.to_string()))?;
-                let section = analysis
-                    .section(&fixed)
-                    .map_err(|e| FieldError::new("wheel_genome", e.to_string()))?;
+                let (section, field) = match &config.wheel_outline {
+                    Some(outline) => (outline.section()?, "wheel_outline"),
+                    None => {
+                        let fixed = WheelGenes::from_genome(&config.wheel_genome)
+                            .map_err(|e| FieldError::new("wheel_genome", e.to_string()))?;
+                        let section = analysis
+                            .section(&fixed)
+                            .map_err(|e| FieldError::new("wheel_genome", e.to_string()))?;
+                        (section, "wheel_genome")
+                    }
+                };
                 let modes = analysis
                     .model(&section)
                     .and_then(|model| model.solve())
-                    .map_err(|e| FieldError::new("wheel_genome", format!("modal analysis: {e}")))?
+                    .map_err(|e| FieldError::new(field, format!("modal analysis: {e}")))?
                     .modes;
                 let mass = analysis.mass(&section);
                 WheelSource::Fixed {
@@ -279,7 +402,7 @@ impl TrackSectionEvaluator {
             .properties();
         Ok(Self {
             config,
-            gene_names: genes.genes.iter().map(|g| g.name.clone()).collect(),
+            genes: genes.clone(),
             wheel,
             uic54,
         })
@@ -330,51 +453,18 @@ impl TrackSectionEvaluator {
         }
         Ok((section, analysed.solution.modes, mass, fatigue.margin))
     }
-
-    /// The analysis config of a genome: the base with its genes applied.
-    pub fn design_config(&self, genome: &[f64]) -> WheelProblemConfig {
-        let mut config = self.config.analysis.clone();
-        let track = &mut config.track;
-        track.rail_outline = None;
-        let vertical = track.foundation.vertical.clone();
-        let lateral = track.foundation.lateral.clone();
-        for (name, &value) in self.gene_names.iter().zip(genome) {
-            match name.as_str() {
-                "head_width" => track.rail_profile.head_width = value,
-                "foot_width" => track.rail_profile.foot_width = value,
-                "web_thickness" => track.rail_profile.web_thickness = value,
-                "head_depth" => track.rail_profile.head_depth = value,
-                "pad_stiffness" => {
-                    track.foundation.vertical.pad_stiffness = value;
-                    track.foundation.lateral.pad_stiffness =
-                        value * lateral.pad_stiffness / vertical.pad_stiffness;
-                }
-                "ballast_stiffness" => {
-                    track.foundation.vertical.ballast_stiffness = value;
-                    track.foundation.lateral.ballast_stiffness =
-                        value * lateral.ballast_stiffness / vertical.ballast_stiffness;
-                }
-                "pad_loss_factor" => {
-                    track.foundation.vertical.pad_loss_factor = value;
-                    track.foundation.lateral.pad_loss_factor = value;
-                }
-                _ => {}
-            }
-        }
-        config
-    }
 }
 
 impl Evaluator for TrackSectionEvaluator {
     fn evaluate(&self, genome: &[f64]) -> Outcome {
-        if genome.len() != self.gene_names.len() {
+        if genome.len() != self.genes.genes.len() {
             return Outcome::error(format!(
                 "{} genes for the {} of the problem",
                 genome.len(),
-                self.gene_names.len()
+                self.genes.genes.len()
             ));
         }
-        let config = self.design_config(genome);
+        let config = self.config.design_config(&self.genes, genome);
         let profile = &config.track.rail_profile;
         let properties = match profile.outline() {
             Ok(outline) => outline.properties(),
@@ -479,16 +569,7 @@ mod tests {
         config.validate(&genes).unwrap();
         let base_lateral = config.analysis.track.foundation.lateral.pad_stiffness
             / config.analysis.track.foundation.vertical.pad_stiffness;
-        // The evaluator's design config without its wheel modes: build the mapping alone.
-        let evaluator_config = |genome: &[f64]| {
-            let e = TrackSectionEvaluator {
-                config: config.clone(),
-                gene_names: genes.genes.iter().map(|g| g.name.clone()).collect(),
-                wheel: WheelSource::Searched([0; 4]),
-                uic54: RailProfile::uic54().outline().unwrap().properties(),
-            };
-            e.design_config(genome)
-        };
+        let evaluator_config = |genome: &[f64]| config.design_config(&genes, genome);
         assert_eq!(config.base_genome(&genes), vec![0.070, 0.140, 2.17e9]);
         let design = evaluator_config(&[0.064, 0.125, 2.28e9]);
         assert_eq!(design.track.rail_profile, RailProfile::uic54_modified());
@@ -496,6 +577,19 @@ mod tests {
         let ratio = design.track.foundation.lateral.pad_stiffness
             / design.track.foundation.vertical.pad_stiffness;
         assert!((ratio - base_lateral).abs() < 1e-12);
+        // The fixed wheel is the config's, or the genome's x1..x4.
+        assert_eq!(
+            config.design_wheel(&genes, &[0.064, 0.125, 2.28e9]),
+            Some(config.wheel_genome.to_vec())
+        );
+        let mut with_wheel = genes.clone();
+        for name in WHEEL_GENES {
+            with_wheel.genes.push(gene(name, -1.0, 1.0));
+        }
+        assert_eq!(
+            config.design_wheel(&with_wheel, &[0.064, 0.125, 2.28e9, 0.4, 0.04, 0.0, 0.01]),
+            Some(vec![0.4, 0.04, 0.0, 0.01])
+        );
     }
 
     #[test]
@@ -610,6 +704,33 @@ mod tests {
             beam.validate(&schema()).unwrap_err().field,
             "analysis.track.model"
         );
+        // A fixed wheel outline and the wheel genes contradict each other.
+        let outline = TrackSectionConfig {
+            wheel_outline: Some(WheelOutline {
+                outline_file: Some("wheel.outline".into()),
+                landmarks_file: Some("landmarks.toml".into()),
+                outline: None,
+                landmarks: None,
+            }),
+            ..TrackSectionConfig::default()
+        };
+        let mut searched = schema();
+        for name in WHEEL_GENES {
+            searched.genes.push(gene(name, -1.0, 1.0));
+        }
+        assert_eq!(
+            outline.validate(&searched).unwrap_err().field,
+            "wheel_outline"
+        );
+        assert!(outline.validate(&schema()).is_ok());
+        // Files never read (a problem config not loaded through a run config) are named.
+        let unread = outline
+            .wheel_outline
+            .as_ref()
+            .unwrap()
+            .section()
+            .unwrap_err();
+        assert_eq!(unread.field, "wheel_outline.outline_file");
         let strict = TrackSectionConfig {
             min_mass_fraction: Some(3.0),
             ..TrackSectionConfig::default()

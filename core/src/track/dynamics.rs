@@ -6,8 +6,9 @@
 use super::config::TrackConfig;
 use super::deformable::DeformableTrack;
 use super::slice::Direction;
-use super::table::{TrackError, TrackModel, TrackTable};
+use super::table::{ProcessCache, TrackError, TrackModel, TrackTable};
 use super::timoshenko::TimoshenkoTrack;
+use std::sync::Arc;
 
 /// A track's rail model, built from a checked configuration.
 pub enum TrackDynamics {
@@ -15,7 +16,17 @@ pub enum TrackDynamics {
     Deformable(Box<DeformableTrack>),
 }
 
+/// Models kept at most: the table and the radiation of a configuration share one, and two
+/// workers of a process may be on two designs.
+static MODELS: ProcessCache<TrackDynamics> = ProcessCache::new(4);
+
 impl TrackDynamics {
+    /// The model of `config`, built once per configuration and process (for the deformable
+    /// model the slice mesh and reduced basis serve both the track table and the radiation).
+    pub fn shared(config: &TrackConfig) -> Result<Arc<Self>, TrackError> {
+        MODELS.get_or_compute(format!("{config:?}"), || Self::new(config))
+    }
+
     /// Checks `config` and builds the model it names (for the deformable model: meshes the
     /// rail section and integrates its slice matrices).
     pub fn new(config: &TrackConfig) -> Result<Self, TrackError> {

@@ -124,6 +124,6 @@ pub fn compute_table(
     config: &TrackConfig,
     frequencies_hz: &[f64],
 ) -> Result<TrackTable, TrackError> {
-    TrackDynamics::new(config)?
+    TrackDynamics::shared(config)?
         .tabulate(frequencies_hz, config.deformable.receptance_points_per_band)
 }
