@@ -993,4 +993,20 @@ pub(crate) mod tests {
         );
         std::fs::remove_dir_all(&dir).unwrap();
     }
+
+    #[test]
+    fn every_shipped_run_config_is_valid() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+        let mut checked = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let text = std::fs::read_to_string(&path).unwrap();
+            // Run configs; the others are analysis options for `noise --config`.
+            if path.extension().is_some_and(|e| e == "toml") && text.contains("\n[run]\n") {
+                RunConfig::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                checked += 1;
+            }
+        }
+        assert!(checked >= 20, "{checked} run configs in {}", dir.display());
+    }
 }

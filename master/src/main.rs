@@ -635,12 +635,18 @@ impl TrackStudyArgs {
             .iter()
             .enumerate()
             .map(|(k, text)| {
-                let (label, dir) = text.split_once('=').ok_or_else(|| {
-                    ConfigError::Field(FieldError::new(
-                        "--design",
-                        format!("{text:?}: expected LABEL=RUN_DIR"),
-                    ))
-                })?;
+                let (label, dir) = text
+                    .split_once('=')
+                    .filter(|(label, _)| !label.is_empty() && !label.contains([',', '"', '|']))
+                    .ok_or_else(|| {
+                        ConfigError::Field(FieldError::new(
+                            "--design",
+                            format!(
+                                "{text:?}: expected LABEL=RUN_DIR, the label without commas, \
+                                 quotes or bars (it heads a table row)"
+                            ),
+                        ))
+                    })?;
                 quietwheel_master::track_study::run_case(label, Path::new(dir), k)
             })
             .collect::<anyhow::Result<Vec<_>>>()?;

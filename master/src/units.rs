@@ -76,6 +76,10 @@ pub fn quantity(name: &str) -> Option<Meaning> {
         "lar_dba" => ("rail sound power level L_A,R", "dB(A)"),
         "lasl_dba" => ("sleeper sound power level L_A,Sl", "dB(A)"),
         "lat_dba" => ("total sound power level L_A,T", "dB(A)"),
+        "track_dba" => (
+            "track sound power level L_A,R+Sl (rail and sleeper)",
+            "dB(A)",
+        ),
         "obj_nf" => ("NF-max objective, 1 / mean natural frequency", "1/Hz"),
         "mean_frequency_hz" => ("mean natural frequency", "Hz"),
         "mass_kg" => ("mass", "kg"),
@@ -104,6 +108,7 @@ pub fn short_label(name: &str) -> String {
         "lat_dba" => "L_A,T [dB(A)]".into(),
         "lar_dba" => "L_A,R [dB(A)]".into(),
         "lasl_dba" => "L_A,Sl [dB(A)]".into(),
+        "track_dba" => "L_A,R+Sl [dB(A)]".into(),
         "mass_kg" => "mass [kg]".into(),
         "mean_frequency_hz" => "mean natural frequency [Hz]".into(),
         "obj_nf" => "Obj_NF [1/Hz]".into(),

@@ -6,7 +6,9 @@
 //! lateral ones keep the config's lateral/vertical ratio, as Table 4.14 does for the
 //! ballast) and the `pad_loss_factor` (both directions). Each design is evaluated on the
 //! deformable cross-section track (2.4.3) with the wheel's modes computed once; recorded:
-//! L_A,T, L_A,R, L_A,Sl, L_A,W, the rail's mass per metre and area, and its mass and
+//! L_A,T, the track's own level L_A,R+Sl (`track_dba`, the energy sum of rail and
+//! sleeper, the objective when the wheel is not the track engineer's to change), L_A,R,
+//! L_A,Sl, L_A,W, the rail's mass per metre and area, and its mass and
 //! bending stiffnesses as fractions of UIC54's. A profile that cannot be built is
 //! infeasible with the reason, as is one below the optional mass or vertical bending
 //! stiffness fractions of UIC54.
@@ -308,6 +310,8 @@ impl TrackSectionConfig {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TrackObjectives {
     pub lat_dba: f64,
+    /// The track's own level: the energy sum of L_A,R and L_A,Sl.
+    pub track_dba: f64,
     pub lar_dba: f64,
     pub lasl_dba: f64,
     pub law_dba: f64,
@@ -326,6 +330,7 @@ impl Objectives for TrackObjectives {
     fn named(&self) -> Vec<(&'static str, f64)> {
         vec![
             ("lat_dba", self.lat_dba),
+            ("track_dba", self.track_dba),
             ("lar_dba", self.lar_dba),
             ("lasl_dba", self.lasl_dba),
             ("law_dba", self.law_dba),
@@ -528,6 +533,8 @@ impl Evaluator for TrackSectionEvaluator {
         }
         TrackObjectives {
             lat_dba: noise.lat,
+            track_dba: 10.0
+                * (10f64.powf(noise.lar / 10.0) + 10f64.powf(noise.lasl / 10.0)).log10(),
             lar_dba: noise.lar,
             lasl_dba: noise.lasl,
             law_dba: noise.law,
@@ -613,8 +620,10 @@ mod tests {
                 let total = objectives[at("lat_dba")];
                 let parts = [at("lar_dba"), at("lasl_dba"), at("law_dba")]
                     .map(|k| 10f64.powf(objectives[k] / 10.0));
-                // The total is the energy sum of its three parts.
+                // The total is the energy sum of its three parts, the track's of two.
                 assert!((total - 10.0 * parts.iter().sum::<f64>().log10()).abs() < 1e-9);
+                let track = 10.0 * (parts[0] + parts[1]).log10();
+                assert!((objectives[at("track_dba")] - track).abs() < 1e-9);
                 assert!((objectives[at("rail_mass_fraction")] - 1.0).abs() < 1e-9);
                 assert!((objectives[at("rail_mass_kg_per_m")] - 54.43).abs() < 0.1);
                 // Catalogue UIC54: 69.34 cm^2 (docs/validation.md).

@@ -18,8 +18,8 @@ use plotters::prelude::*;
 use std::error::Error;
 use std::ops::Range;
 
-/// Series colours (colour-blind-safe order of the common ten-colour cycle).
-pub(crate) const COLOURS: [RGBColor; 8] = [
+/// Series colours (the common ten-colour cycle, its grey and olive last).
+pub(crate) const COLOURS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -28,6 +28,8 @@ pub(crate) const COLOURS: [RGBColor; 8] = [
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
     RGBColor(23, 190, 207),
+    RGBColor(188, 189, 34),
+    RGBColor(127, 127, 127),
 ];
 
 /// Font sizes of titles, axis descriptions and tick labels (plotters draws text at
