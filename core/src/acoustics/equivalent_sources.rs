@@ -283,6 +283,12 @@ impl EquivalentSources {
         }
     }
 
+    /// Whether the fit needed the Tikhonov term (condition number beyond 1e8).
+    #[cfg(test)]
+    pub(crate) fn is_regularised(&self) -> bool {
+        matches!(self.factors, Some(FitFactors::Regularised(_)))
+    }
+
     /// W' [W/m] for each column of `velocities` (normal velocity at the surface points).
     pub fn power(&self, velocities: &Mat<c64>) -> Vec<f64> {
         self.solve(velocities).0

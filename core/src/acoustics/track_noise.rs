@@ -404,6 +404,31 @@ mod tests {
     }
 
     #[test]
+    fn the_rails_fits_are_well_conditioned() {
+        // Both catalogue profiles at the default 5 mm sources: plain QR, no Tikhonov term
+        // (the fast path that a track design's time relies on, docs/performance.md).
+        let material = Material {
+            youngs_modulus: 2.1e11,
+            poisson_ratio: 0.3,
+            density: 7850.0,
+        };
+        for profile in [RailProfile::uic54(), RailProfile::uic54_modified()] {
+            let slice = RailSlice::new(&profile.outline().unwrap(), 0.01, &material, 0.0).unwrap();
+            let surface = rail_surface(&slice, &TrackRadiationOptions::default(), &profile);
+            for f in [45.0, 500.0, 5000.0] {
+                let esm = EquivalentSources::new(
+                    &surface.points,
+                    &surface.sources,
+                    2.0 * PI * f,
+                    343.0,
+                    1.21,
+                );
+                assert!(!esm.is_regularised(), "{profile:?} at {f} Hz");
+            }
+        }
+    }
+
+    #[test]
     fn rail_radiation_converges_with_the_number_of_sources() {
         let slice = rail_slice();
         for f in [100.0, 1000.0, 5000.0] {
