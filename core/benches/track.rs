@@ -95,7 +95,8 @@ fn track_design(grid: &[f64]) {
     let mut totals = Vec::new();
     let pad = config.foundation.vertical.pad_stiffness;
     for run in 0..5 {
-        // A new design each run: nothing of the previous one is reused from the caches.
+        // A new design each run: no track model, table or rail form of the previous one is
+        // reused (the sleeper's powers are, as in a run).
         config.foundation.vertical.pad_stiffness = pad * (1.0 + 0.01 * run as f64);
         let start = Instant::now();
         black_box(compute_table(&config, grid).expect("table"));

@@ -155,6 +155,19 @@ pub fn run_case(label: &str, run_dir: &Path, index: usize) -> Result<Case> {
         &design.track.foundation.vertical,
         &design.track.foundation.lateral,
     );
+    // A case's foundation has one pad and one ballast loss factor for both directions.
+    if vertical.pad_loss_factor != lateral.pad_loss_factor
+        || vertical.ballast_loss_factor != lateral.ballast_loss_factor
+    {
+        anyhow::bail!(
+            "{label}: the run's vertical and lateral loss factors differ (pad {} / {}, \
+             ballast {} / {}); track-study cases take one per layer",
+            vertical.pad_loss_factor,
+            lateral.pad_loss_factor,
+            vertical.ballast_loss_factor,
+            lateral.ballast_loss_factor
+        );
+    }
     Ok(Case {
         label: label.to_string(),
         directory: format!("design_{index}"),

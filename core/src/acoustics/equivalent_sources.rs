@@ -117,17 +117,14 @@ const FAR_FIELD_ANGLES: usize = 256;
 /// Tikhonov parameter relative to the largest singular value of the (column-scaled) fit.
 const REGULARISATION: f64 = 1e-10;
 
-/// The largest singular value of `matrix` with its columns scaled by `column_scale`, by
-/// power iteration on its normal matrix (to 0.1 %: it only sets the regularisation).
-fn largest_singular_value(matrix: &Mat<c64>, column_scale: &[f64]) -> f64 {
-    let n = column_scale.len();
+/// The largest singular value of `matrix`, by power iteration on its normal matrix (to
+/// 0.1 %: it only sets the regularisation).
+fn largest_singular_value(matrix: &Mat<c64>) -> f64 {
+    let n = matrix.ncols();
     let mut x = Mat::<c64>::from_fn(n, 1, |i, _| c64::from(1.0 + (i % 7) as f64 / 7.0));
     let mut estimate = 0.0;
     for _ in 0..100 {
-        let scaled = Mat::<c64>::from_fn(n, 1, |i, _| x[(i, 0)] * column_scale[i]);
-        let image = matrix * &scaled;
-        let back = matrix.adjoint() * &image;
-        let normal = Mat::<c64>::from_fn(n, 1, |i, _| back[(i, 0)] * column_scale[i]);
+        let normal = matrix.adjoint() * (matrix * &x);
         let norm = normal.norm_l2();
         if !(norm.is_finite() && norm > 0.0) {
             return 0.0;
@@ -190,7 +187,7 @@ enum FitFactors {
 fn fit_factors(gradient: &Mat<c64>, column_scale: &[f64]) -> FitFactors {
     let (points, unknowns) = (gradient.nrows(), column_scale.len());
     let scaled = Mat::<c64>::from_fn(points, unknowns, |i, j| gradient[(i, j)] * column_scale[j]);
-    let largest = largest_singular_value(gradient, column_scale);
+    let largest = largest_singular_value(&scaled);
     if points >= unknowns {
         let plain = scaled.qr();
         let smallest = smallest_singular_value(plain.thin_R());
@@ -509,7 +506,7 @@ mod tests {
                 let singular: Vec<f64> = svd.S().column_vector().iter().map(|s| s.re).collect();
                 let condition = singular[0] / singular[singular.len() - 1];
                 assert_eq!(
-                    matches!(esm.factors, Some(FitFactors::Regularised(_))),
+                    esm.is_regularised(),
                     regularised,
                     "{} sources, {f} Hz: condition number {condition:e}",
                     sources.len()

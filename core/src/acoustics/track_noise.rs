@@ -220,7 +220,8 @@ struct RailSurface {
     sources: Vec<[f64; 2]>,
 }
 
-/// Computes Q_r and Q_sl without the cache.
+/// Computes Q_r and Q_sl without the radiation cache (the track model and the sleeper's
+/// powers still come from theirs).
 pub fn compute_radiation(
     config: &TrackConfig,
     air: Air,
@@ -364,19 +365,13 @@ mod tests {
     use super::*;
     use crate::track::TrackModel;
 
-    fn rail_slice() -> RailSlice {
+    fn rail_slice(profile: &RailProfile) -> RailSlice {
         let material = Material {
             youngs_modulus: 2.1e11,
             poisson_ratio: 0.3,
             density: 7850.0,
         };
-        RailSlice::new(
-            &RailProfile::uic54().outline().unwrap(),
-            0.01,
-            &material,
-            0.0,
-        )
-        .unwrap()
+        RailSlice::new(&profile.outline().unwrap(), 0.01, &material, 0.0).unwrap()
     }
 
     /// Radiation ratios of the rigid rail section translating vertically and laterally:
@@ -407,13 +402,8 @@ mod tests {
     fn the_rails_fits_are_well_conditioned() {
         // Both catalogue profiles at the default 5 mm sources: plain QR, no Tikhonov term
         // (the fast path that a track design's time relies on, docs/performance.md).
-        let material = Material {
-            youngs_modulus: 2.1e11,
-            poisson_ratio: 0.3,
-            density: 7850.0,
-        };
         for profile in [RailProfile::uic54(), RailProfile::uic54_modified()] {
-            let slice = RailSlice::new(&profile.outline().unwrap(), 0.01, &material, 0.0).unwrap();
+            let slice = rail_slice(&profile);
             let surface = rail_surface(&slice, &TrackRadiationOptions::default(), &profile);
             for f in [45.0, 500.0, 5000.0] {
                 let esm = EquivalentSources::new(
@@ -430,7 +420,7 @@ mod tests {
 
     #[test]
     fn rail_radiation_converges_with_the_number_of_sources() {
-        let slice = rail_slice();
+        let slice = rail_slice(&RailProfile::uic54());
         for f in [100.0, 1000.0, 5000.0] {
             let coarse = rigid_ratios(&slice, 0.005, f);
             let fine = rigid_ratios(&slice, 0.0025, f);
@@ -515,7 +505,7 @@ mod tests {
 
     #[test]
     fn rail_radiation_ratio_tends_to_one() {
-        let slice = rail_slice();
+        let slice = rail_slice(&RailProfile::uic54());
         let ratios = rigid_ratios(&slice, 0.005, 20000.0);
         assert!(ratios.iter().all(|r| (r - 1.0).abs() < 0.25), "{ratios:?}");
     }

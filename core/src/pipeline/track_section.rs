@@ -23,6 +23,7 @@
 //! wheel's mass and fatigue margin are recorded too.
 
 use crate::FieldError;
+use crate::acoustics::bands::energy_sum;
 use crate::evaluation::{Evaluator, Objectives, Outcome};
 use crate::genome::GenomeSchema;
 use crate::geometry::Outline;
@@ -39,6 +40,14 @@ use std::path::PathBuf;
 
 /// The wheel section genes that make the problem a wheel + track search.
 pub const WHEEL_GENES: [&str; 4] = ["x1", "x2", "x3", "x4"];
+
+/// Positions of x1..x4 in `genes` when all four are there (a wheel + track genome).
+fn wheel_gene_positions(genes: &GenomeSchema) -> Option<[usize; 4]> {
+    match WHEEL_GENES.map(|name| genes.genes.iter().position(|g| g.name == name)) {
+        [Some(a), Some(b), Some(c), Some(d)] => Some([a, b, c, d]),
+        _ => None,
+    }
+}
 
 /// Track genes the problem knows.
 pub const TRACK_GENES: [&str; 7] = [
@@ -295,10 +304,9 @@ impl TrackSectionConfig {
     /// The wheel of `genome`: its x1..x4 when the genome holds them, else `wheel_genome`;
     /// `None` for a wheel given by its outline.
     pub fn design_wheel(&self, genes: &GenomeSchema, genome: &[f64]) -> Option<Vec<f64>> {
-        let position = |name: &str| genes.genes.iter().position(|g| g.name == name);
-        match WHEEL_GENES.map(position) {
-            [Some(a), Some(b), Some(c), Some(d)] => Some([a, b, c, d].map(|k| genome[k]).to_vec()),
-            _ => self
+        match wheel_gene_positions(genes) {
+            Some(positions) => Some(positions.map(|k| genome[k]).to_vec()),
+            None => self
                 .wheel_outline
                 .is_none()
                 .then(|| self.wheel_genome.to_vec()),
@@ -371,10 +379,9 @@ impl TrackSectionEvaluator {
     /// name the field.
     pub fn new(config: TrackSectionConfig, genes: &GenomeSchema) -> Result<Self, FieldError> {
         config.validate(genes)?;
-        let position = |name: &str| genes.genes.iter().position(|g| g.name == name);
-        let wheel = match WHEEL_GENES.map(position) {
-            [Some(a), Some(b), Some(c), Some(d)] => WheelSource::Searched([a, b, c, d]),
-            _ => {
+        let wheel = match wheel_gene_positions(genes) {
+            Some(positions) => WheelSource::Searched(positions),
+            None => {
                 let analysis = WheelAnalysis::new(config.analysis.clone())
                     .map_err(|e| e.within("analysis"))?;
                 let (section, field) = match &config.wheel_outline {
@@ -533,8 +540,7 @@ impl Evaluator for TrackSectionEvaluator {
         }
         TrackObjectives {
             lat_dba: noise.lat,
-            track_dba: 10.0
-                * (10f64.powf(noise.lar / 10.0) + 10f64.powf(noise.lasl / 10.0)).log10(),
+            track_dba: energy_sum(&[noise.lar, noise.lasl]),
             lar_dba: noise.lar,
             lasl_dba: noise.lasl,
             law_dba: noise.law,

@@ -119,7 +119,8 @@ pub fn track_table(
     })
 }
 
-/// Computes the table without the cache.
+/// Computes the table without the table cache (the track model still comes from its own,
+/// shared with the radiation forms).
 pub fn compute_table(
     config: &TrackConfig,
     frequencies_hz: &[f64],
