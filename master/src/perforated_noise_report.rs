@@ -3,7 +3,11 @@
 //! contact_force` and `perforated_noise`), written as band levels (CSV, SVG), L_A,W, the
 //! modes' shares, the force as time signal and line spectrum (CSV, SVG), the rms normal
 //! velocity of the whole wheel's surface (legacy VTK, for ParaView) and, beside them, the
-//! design's modal report (`perforated_report`).
+//! design's modal report (`perforated_report`). With `force.realisations` R > 1 the levels
+//! are those of the mean band powers over R phase realisations (the study's objective), each
+//! realisation's L_A,W is listed, and the force and surface velocity are the first's; with
+//! `force.coupling = "each_design"` the force is the design's own (the roughness coupled to
+//! its 3D modes' point receptance) instead of the base wheel's.
 
 use crate::config::ConfigError;
 use crate::perforated_report::{
@@ -15,10 +19,14 @@ use crate::store::write_atomic;
 use crate::wheel_report::band_series;
 use anyhow::{Context, Result};
 use quietwheel_core::acoustics::bands::band_centre;
-use quietwheel_core::acoustics::contact_force::{ContactForce, ContactForceConfig, contact_force};
-use quietwheel_core::acoustics::perforated_noise::{
-    PerforatedNoise, PerforatedNoiseOptions, SurfaceVelocity, perforated_noise, surface_velocity,
+use quietwheel_core::acoustics::contact_force::{
+    ContactForce, ContactForceConfig, ForceCoupling, contact_force_lines,
 };
+use quietwheel_core::acoustics::perforated_noise::{
+    PerforatedNoise, PerforatedNoiseOptions, SurfaceVelocity, design_receptance_terms,
+    mean_over_realisations, perforated_noise, surface_velocity,
+};
+use quietwheel_core::acoustics::wheel_noise::modal_receptance;
 use quietwheel_core::fe::material::Material;
 use quietwheel_core::perforated::{PerforatedModalOptions, PerforatedModes};
 use serde::{Deserialize, Serialize};
@@ -81,10 +89,38 @@ impl PerforatedNoiseArgs {
         };
         let modal_time = started.elapsed();
         let started = Instant::now();
-        let force = contact_force(&config.force, &base.section, &material)?;
+        let base_lines = contact_force_lines(&config.force, &base.section, &material)?;
+        let (lines, base_wheel_forces) = match config.force.coupling {
+            ForceCoupling::BaseWheel => (base_lines, None),
+            ForceCoupling::EachDesign => {
+                let terms =
+                    design_receptance_terms(&modes, &base, &config.force.wheel_modal.damping)?;
+                let coupled =
+                    base_lines.coupled_to(|omega| modal_receptance(terms.iter().copied(), omega));
+                (coupled, Some(base_lines.realisations(&config.force)))
+            }
+        };
+        let forces = lines.realisations(&config.force);
+        let force = &forces[0];
         let force_time = started.elapsed();
         let started = Instant::now();
-        let noise = perforated_noise(&modes, &base, &force, &config.noise)?;
+        let mean_noise = |forces: &[ContactForce]| -> Result<(PerforatedNoise, Vec<f64>)> {
+            let realised = forces
+                .iter()
+                .map(|f| perforated_noise(&modes, &base, f, &config.noise))
+                .collect::<Result<Vec<_>, _>>()?;
+            let laws = realised.iter().map(|n| n.law).collect();
+            Ok((
+                mean_over_realisations(&realised).context("no force realisation")?,
+                laws,
+            ))
+        };
+        let (noise, realised_laws) = mean_noise(&forces)?;
+        // With the design's own force: the same design under the base wheel's, beside it.
+        let base_wheel_law = match &base_wheel_forces {
+            Some(forces) => Some(mean_noise(forces)?.0.law),
+            None => None,
+        };
         let response_time = started.elapsed();
         let dir = &self.out;
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -94,13 +130,14 @@ impl PerforatedNoiseArgs {
             ..PerforatedModalConfig::default()
         };
         write_report(&base, &scheme, &modal_config, &modes, 0, dir)?;
-        write_force(&force, dir)?;
-        let field = surface_velocity(&modes, &base, &force, &config.noise)?;
+        write_force(force, dir)?;
+        let field = surface_velocity(&modes, &base, force, &config.noise)?;
         write_atomic(dir, "surface_velocity.vtk", surface_vtk(&field).as_bytes())?;
         write_noise(
             &modes,
             &noise,
-            &force,
+            force,
+            (&realised_laws, base_wheel_law),
             &config,
             dir,
             [modal_time, force_time, response_time],
@@ -110,8 +147,26 @@ impl PerforatedNoiseArgs {
             return Ok(ExitCode::SUCCESS);
         }
         let dominant = noise.dominant_modes(3);
+        let realisations = if realised_laws.len() > 1 {
+            format!(
+                " over {} phase realisations (seeds {}..: {})",
+                realised_laws.len(),
+                config.force.seed,
+                realised_laws
+                    .iter()
+                    .map(|l| format!("{l:.2}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        } else {
+            String::new()
+        };
+        let realisations = match base_wheel_law {
+            Some(law) => format!("{realisations}, {law:.2} under the base wheel's force"),
+            None => realisations,
+        };
         println!(
-            "L_A,W = {:.2} dB(A) ({} sectors, force {:.1} N rms); modes {}; report in {}; modal {:.1} s, force {:.1} s, response and sound power {:.2} s",
+            "L_A,W = {:.2} dB(A){realisations} ({} sectors, force {:.1} N rms); modes {}; report in {}; modal {:.1} s, force {:.1} s, response and sound power {:.2} s",
             noise.law,
             modes.sector.sectors,
             force.rms(),
@@ -207,6 +262,7 @@ fn write_noise(
     modes: &PerforatedModes,
     noise: &PerforatedNoise,
     force: &ContactForce,
+    (realised_laws, base_wheel_law): (&[f64], Option<f64>),
     config: &PerforatedNoiseConfig,
     dir: &Path,
     [modal, force_time, response]: [std::time::Duration; 3],
@@ -258,6 +314,8 @@ fn write_noise(
         .collect();
     let summary = serde_json::json!({
         "law_dba": noise.law,
+        "law_dba_by_realisation": realised_laws,
+        "law_dba_base_wheel_force": base_wheel_law,
         "bands": noise.bands,
         "band_power_w": noise.band_power_w,
         "swl_db": noise.swl,

@@ -17,6 +17,13 @@
 //! validity ends near 5.5 kHz; 65 536 samples over T = 1 s, so the force's linear
 //! interpolation between samples (`crate::numerics::oscillator`) loses at most 0.12 dB at
 //! 6 kHz (the factor sinc^2(pi f / f_s)).
+//!
+//! Everything but the phases is independent of the seed ([`ContactForceLines`]): a study
+//! that averages over several phase realisations (`realisations`, seeds `seed`,
+//! `seed + 1`, ...) builds the lines once and draws each realisation from them. The lines
+//! keep the rail's and the contact's receptance, so the same roughness can be coupled to
+//! another wheel's point receptance (`coupling = "each_design"`: every design's own 3D
+//! modes instead of the base wheel's, `crate::pipeline::perforated_wheel`).
 
 use crate::acoustics::roughness::{
     RoughnessSpectrum, contact_filter, remington_filter, spread_over_lines,
@@ -27,7 +34,7 @@ use crate::acoustics::wheel_noise::{
 use crate::fe::material::Material;
 use crate::field::FieldError;
 use crate::numerics::lanczos::SplitMix64;
-use crate::track::table::{TrackError, TrackModel};
+use crate::track::table::{RailReceptance, TrackError, TrackModel};
 use crate::track::{TrackConfig, track_table};
 use crate::wheel::modal::{ModalError, ModalOptions, ModeSelection, WheelModel};
 use crate::wheel::section::WheelSection;
@@ -53,8 +60,13 @@ pub struct ContactForceConfig {
     /// Lines from `lowest_hz` to `highest_hz` [Hz].
     pub lowest_hz: f64,
     pub highest_hz: f64,
-    /// Seed of the roughness phases (a study uses its run seed).
+    /// Seed of the roughness phases (default 1, independent of the run's GA seed).
     pub seed: u64,
+    /// Phase realisations a study averages its sound power over (seeds `seed`, `seed + 1`,
+    /// ...; 1: the one fixed signal of the thesis).
+    pub realisations: u32,
+    /// Whose point receptance the roughness is coupled to (Eq. 2.11-2.12).
+    pub coupling: ForceCoupling,
     /// The base wheel's axisymmetric modal analysis (its receptance).
     pub wheel_modal: ModalOptions,
 }
@@ -77,6 +89,8 @@ impl Default for ContactForceConfig {
             lowest_hz: 45.0,
             highest_hz: 6000.0,
             seed: 1,
+            realisations: 1,
+            coupling: ForceCoupling::BaseWheel,
             wheel_modal: ModalOptions {
                 modes: ModeSelection::Below {
                     frequency_hz: 8000.0,
@@ -156,6 +170,15 @@ impl ContactForceConfig {
                 ),
             ));
         }
+        if !(1..=MAX_REALISATIONS).contains(&self.realisations) {
+            return Err(FieldError::new(
+                "realisations",
+                format!(
+                    "must lie between 1 and {MAX_REALISATIONS}, got {}",
+                    self.realisations
+                ),
+            ));
+        }
         self.wheel_modal
             .validate()
             .map_err(|e| e.within("wheel_modal"))?;
@@ -169,6 +192,21 @@ impl ContactForceConfig {
         let last = (self.highest_hz * t).floor() as usize;
         (first..=last).collect()
     }
+}
+
+/// Most phase realisations of one study.
+pub const MAX_REALISATIONS: u32 = 64;
+
+/// The wheel the contact force is computed with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForceCoupling {
+    /// The unperforated base wheel's axisymmetric receptance, one force for every design
+    /// (the thesis: a fixed force from another model).
+    BaseWheel,
+    /// Each design's own point receptance from its 3D modes (damping ratios of
+    /// `wheel_modal.damping`): the force a design meets on the same roughness and track.
+    EachDesign,
 }
 
 /// The contact force of a study.
@@ -209,12 +247,103 @@ pub enum ContactForceError {
     Modal(ModalError),
 }
 
-/// Builds the force for the base wheel `section` of `material`.
+/// The seed-independent part of a study's force: per line its frequency, the force per
+/// unit roughness times the line's rms roughness (`sqrt 2 rms H`, a complex amplitude
+/// before the phase) and the filtered roughness.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactForceLines {
+    pub sample_rate_hz: f64,
+    pub samples: usize,
+    pub bins: Vec<usize>,
+    pub frequencies_hz: Vec<f64>,
+    /// Complex force amplitude of each line at phase 0 [N].
+    pub unphased: Vec<Complex64>,
+    /// Filtered roughness per line [m rms].
+    pub roughness_rms: Vec<f64>,
+    /// The rail's receptance at each line and the contact's.
+    rail: Vec<RailReceptance>,
+    contact: ContactReceptance,
+}
+
+impl ContactForceLines {
+    /// The same roughness on the same track coupled to another wheel, whose vertical and
+    /// lateral point receptance at the contact is `wheel(omega)`.
+    pub fn coupled_to(&self, wheel: impl Fn(f64) -> [[Complex64; 2]; 2]) -> Self {
+        let unphased = self
+            .frequencies_hz
+            .iter()
+            .zip(&self.rail)
+            .zip(&self.roughness_rms)
+            .map(|((&f, rail), &rms)| {
+                let omega = TAU * f;
+                unit_roughness_force(wheel(omega), rail, &self.contact, omega)[0]
+                    * (2f64.sqrt() * rms)
+            })
+            .collect();
+        Self {
+            unphased,
+            ..self.clone()
+        }
+    }
+
+    /// Every realisation of `config` (seeds `seed` to `seed + realisations - 1`).
+    pub fn realisations(&self, config: &ContactForceConfig) -> Vec<ContactForce> {
+        (0..u64::from(config.realisations))
+            .map(|r| self.realise(config.seed.wrapping_add(r)))
+            .collect()
+    }
+
+    /// The force whose roughness phases come from `seed`.
+    pub fn realise(&self, seed: u64) -> ContactForce {
+        let mut phases = SplitMix64(seed);
+        let amplitudes: Vec<Complex64> = self
+            .unphased
+            .iter()
+            .map(|a| a * Complex64::from_polar(1.0, TAU * (phases.next_unit() + 0.5)))
+            .collect();
+        let n = self.samples;
+        let mut spectrum = vec![Complex64::new(0.0, 0.0); n];
+        for (&k, &a) in self.bins.iter().zip(&amplitudes) {
+            spectrum[k] = a * (0.5 * n as f64);
+            spectrum[n - k] = spectrum[k].conj();
+        }
+        FftPlanner::new().plan_fft_inverse(n).process(&mut spectrum);
+        ContactForce {
+            sample_rate_hz: self.sample_rate_hz,
+            samples: spectrum.iter().map(|z| z.re / n as f64).collect(),
+            bins: self.bins.clone(),
+            frequencies_hz: self.frequencies_hz.clone(),
+            amplitudes,
+            roughness_rms: self.roughness_rms.clone(),
+        }
+    }
+}
+
+/// Builds the force for the base wheel `section` of `material` (the seed `config.seed`).
 pub fn contact_force(
     config: &ContactForceConfig,
     section: &WheelSection,
     material: &Material,
 ) -> Result<ContactForce, ContactForceError> {
+    Ok(contact_force_lines(config, section, material)?.realise(config.seed))
+}
+
+/// Every realisation of `config` (seeds `seed` to `seed + realisations - 1`) for the base
+/// wheel `section`.
+pub fn contact_forces(
+    config: &ContactForceConfig,
+    section: &WheelSection,
+    material: &Material,
+) -> Result<Vec<ContactForce>, ContactForceError> {
+    Ok(contact_force_lines(config, section, material)?.realisations(config))
+}
+
+/// The lines of the force for the base wheel `section` of `material`.
+pub fn contact_force_lines(
+    config: &ContactForceConfig,
+    section: &WheelSection,
+    material: &Material,
+) -> Result<ContactForceLines, ContactForceError> {
     config.validate().map_err(ContactForceError::Option)?;
     let t = config.duration_s;
     let bins = config.lines();
@@ -246,38 +375,30 @@ pub fn contact_force(
         10.0 * (rail + wheel).log10()
     };
     let mean_squares = spread_over_lines(level, speed, &frequencies, 1.0 / t);
-    let mut phases = SplitMix64(config.seed);
-    let mut amplitudes = Vec::with_capacity(bins.len());
-    let mut roughness_rms = Vec::with_capacity(bins.len());
-    for (line, &f) in frequencies.iter().enumerate() {
-        let omega = TAU * f;
-        let filter = match rolling.contact_filter {
-            ContactFilter::Simplified => contact_filter(omega / speed, contact.a),
-            ContactFilter::Remington { beta } => remington_filter(omega / speed, contact.a, beta),
-            ContactFilter::None => 1.0,
-        };
-        let rms = (mean_squares[line] * filter).sqrt();
-        let hw = wheel_point_receptance(&modes, omega);
-        let unit = unit_roughness_force(hw, &track.receptance[line], &contact, omega);
-        let phase = TAU * (phases.next_unit() + 0.5);
-        amplitudes.push(unit[0] * Complex64::from_polar(2f64.sqrt() * rms, phase));
-        roughness_rms.push(rms);
-    }
-    let n = config.samples();
-    let mut spectrum = vec![Complex64::new(0.0, 0.0); n];
-    for (&k, &a) in bins.iter().zip(&amplitudes) {
-        spectrum[k] = a * (0.5 * n as f64);
-        spectrum[n - k] = spectrum[k].conj();
-    }
-    FftPlanner::new().plan_fft_inverse(n).process(&mut spectrum);
-    Ok(ContactForce {
+    let roughness_rms = frequencies
+        .iter()
+        .zip(&mean_squares)
+        .map(|(&f, &mean_square)| {
+            let wavenumber = TAU * f / speed;
+            let filter = match rolling.contact_filter {
+                ContactFilter::Simplified => contact_filter(wavenumber, contact.a),
+                ContactFilter::Remington { beta } => remington_filter(wavenumber, contact.a, beta),
+                ContactFilter::None => 1.0,
+            };
+            (mean_square * filter).sqrt()
+        })
+        .collect();
+    let uncoupled = ContactForceLines {
         sample_rate_hz: config.sample_rate_hz,
-        samples: spectrum.iter().map(|z| z.re / n as f64).collect(),
+        samples: config.samples(),
         bins,
         frequencies_hz: frequencies,
-        amplitudes,
+        unphased: Vec::new(),
         roughness_rms,
-    })
+        rail: track.receptance.clone(),
+        contact,
+    };
+    Ok(uncoupled.coupled_to(|omega| wheel_point_receptance(&modes, omega)))
 }
 
 #[cfg(test)]
@@ -347,6 +468,20 @@ pub(crate) mod tests {
         for (a, b) in other.amplitudes.iter().zip(&force.amplitudes) {
             assert!((a.norm() / b.norm() - 1.0).abs() < 1e-12);
         }
+        // Realisations 0 and 1 of a study are the signals of seeds 6 and 7.
+        let realised = contact_forces(
+            &ContactForceConfig {
+                seed: 6,
+                realisations: 2,
+                ..config.clone()
+            },
+            &base.section,
+            &Material::steel(),
+        )
+        .unwrap();
+        assert_eq!(realised.len(), 2);
+        assert_eq!(realised[1], other);
+        assert_ne!(realised[0].samples, other.samples);
         // Roughness +6 dB doubles every amplitude.
         let mut louder = RoughnessSpectrum::iso3095_rail_limit();
         for band in &mut louder.bands {
@@ -394,6 +529,13 @@ pub(crate) mod tests {
         let mut rolling = d().rolling;
         rolling.speed_kmh = -1.0;
         assert!(bad(ContactForceConfig { rolling, ..d() }).contains("rolling.speed_kmh"));
+        assert!(
+            bad(ContactForceConfig {
+                realisations: 0,
+                ..d()
+            })
+            .contains("realisations")
+        );
         assert!(d().validate().is_ok());
     }
 }

@@ -34,6 +34,7 @@ use crate::acoustics::bands::{
     a_weighted, a_weighting, band_centre, band_edges, check_band_range, energy_sum, power_levels,
 };
 use crate::acoustics::contact_force::ContactForce;
+use crate::acoustics::wheel_noise::ReceptanceTerm;
 use crate::field::FieldError;
 use crate::numerics::oscillator::{Oscillator, OscillatorError, Start};
 use crate::perforated::modal::HarmonicSolution;
@@ -177,11 +178,7 @@ impl<'a> Response<'a> {
         options.validate().map_err(PerforatedNoiseError::Option)?;
         let triangles = sector_surface(&modes.sector);
         let probe = contact_probe(&modes.sector, base).ok_or(PerforatedNoiseError::NoContact)?;
-        let position = mode_order(&modes.solution)
-            .into_iter()
-            .enumerate()
-            .map(|(p, key)| (key, p))
-            .collect();
+        let position = mode_positions(modes);
         Ok(Self {
             modes,
             force,
@@ -208,34 +205,21 @@ impl<'a> Response<'a> {
     /// times the mode's conjugate radial amplitude at the contact.
     fn normal_contact(&self, harmonic: &HarmonicSolution) -> (Mat<f64>, Mat<f64>) {
         let node_count = self.modes.sector.mesh.nodes.len();
-        let value = |shape: &[f64], node: usize, d: usize| -> Complex64 {
-            let im = if harmonic.complex {
-                shape[3 * node_count + 3 * node + d]
-            } else {
-                0.0
-            };
-            Complex64::new(shape[3 * node + d], im)
-        };
         let count = harmonic.eigenvalues.len();
         let mut re = Mat::<f64>::zeros(self.triangles.len(), count);
         let mut im = Mat::<f64>::zeros(self.triangles.len(), count);
-        let probe = &self.probe;
         for (e, shape) in harmonic.shapes.iter().enumerate() {
-            let contact: Complex64 = (0..3)
-                .map(|j| {
-                    (0..3)
-                        .map(|d| value(shape, probe.nodes[j], d) * probe.radial[d])
-                        .sum::<Complex64>()
-                        * probe.weights[j]
-                })
-                .sum();
+            let contact =
+                contact_amplitude(harmonic, shape, node_count, &self.probe, self.probe.radial);
             for (i, t) in self.triangles.iter().enumerate() {
                 let normal_velocity: Complex64 = t
                     .nodes
                     .iter()
                     .map(|&node| {
                         (0..3)
-                            .map(|d| value(shape, node, d) * t.normal[d])
+                            .map(|d| {
+                                shape_value(harmonic, shape, node_count, node, d) * t.normal[d]
+                            })
                             .sum::<Complex64>()
                     })
                     .sum::<Complex64>()
@@ -259,23 +243,14 @@ impl<'a> Response<'a> {
                 beta_im[(i, e)] *= root;
             }
         }
-        let factor =
-            self.options.air_density * self.options.sound_speed * self.sector_factor(harmonic);
+        let factor = self.options.air_density
+            * self.options.sound_speed
+            * sector_factor(harmonic, self.modes.sector.sectors);
         let count = harmonic.eigenvalues.len();
         let mut coupling = Mat::<f64>::zeros(count, count);
         product_transposed(&mut coupling, &beta_re, &beta_re, factor, false);
         product_transposed(&mut coupling, &beta_im, &beta_im, factor, true);
         coupling
-    }
-
-    /// The factor c of `B = c Re(beta^H beta)`: 2 / g for a complex harmonic, 1 / g else.
-    fn sector_factor(&self, harmonic: &HarmonicSolution) -> f64 {
-        let sectors = f64::from(self.modes.sector.sectors);
-        if harmonic.complex {
-            2.0 / sectors
-        } else {
-            1.0 / sectors
-        }
     }
 
     /// The velocities of harmonic `k`'s oscillators under F_c(t), one column per mode.
@@ -364,6 +339,102 @@ impl<'a> Response<'a> {
             2.0 * scale
         }
     }
+}
+
+/// Position in `modes.modes` of each (harmonic index, eigenvalue index).
+fn mode_positions(modes: &PerforatedModes) -> HashMap<(usize, usize), usize> {
+    mode_order(&modes.solution)
+        .into_iter()
+        .enumerate()
+        .map(|(p, key)| (key, p))
+        .collect()
+}
+
+/// 2 / g for a complex sector harmonic (a pair of wheel modes), 1 / g for a real one: the
+/// sum over a pair's two wheel modes (or the one mode) of a product of their amplitudes at
+/// a point of sector 0 is c times the sector shapes' (module documentation).
+fn sector_factor(harmonic: &HarmonicSolution, sectors: u32) -> f64 {
+    let sectors = f64::from(sectors);
+    if harmonic.complex {
+        2.0 / sectors
+    } else {
+        1.0 / sectors
+    }
+}
+
+/// Displacement component `d` of sector node `node` in `shape` (complex for a complex
+/// harmonic: real parts first, then imaginary).
+fn shape_value(
+    harmonic: &HarmonicSolution,
+    shape: &[f64],
+    node_count: usize,
+    node: usize,
+    d: usize,
+) -> Complex64 {
+    let im = if harmonic.complex {
+        shape[3 * node_count + 3 * node + d]
+    } else {
+        0.0
+    };
+    Complex64::new(shape[3 * node + d], im)
+}
+
+/// The (complex) amplitude of `shape` at the contact point along `direction`.
+fn contact_amplitude(
+    harmonic: &HarmonicSolution,
+    shape: &[f64],
+    node_count: usize,
+    probe: &ContactProbe,
+    direction: [f64; 3],
+) -> Complex64 {
+    (0..3)
+        .map(|j| {
+            (0..3)
+                .map(|d| shape_value(harmonic, shape, node_count, probe.nodes[j], d) * direction[d])
+                .sum::<Complex64>()
+                * probe.weights[j]
+        })
+        .sum()
+}
+
+/// The modal terms of a perforated design's point receptance at the contact (Eq. 2.6 over
+/// its 3D modes; radial and axial, as the base wheel's `wheel_noise::wheel_point_receptance`
+/// takes them), with the damping ratios of `damping` by the tyre harmonic: a pair of wheel
+/// modes gives one term, `c Re(w_j conj(w_k))` of its sector amplitudes w at the contact
+/// (`sector_factor`).
+pub fn design_receptance_terms(
+    modes: &PerforatedModes,
+    base: &BaseWheel,
+    damping: &ModalDamping,
+) -> Result<Vec<ReceptanceTerm>, PerforatedNoiseError> {
+    let probe = contact_probe(&modes.sector, base).ok_or(PerforatedNoiseError::NoContact)?;
+    let node_count = modes.sector.mesh.nodes.len();
+    let position = mode_positions(modes);
+    let mut terms = Vec::new();
+    for (k, harmonic) in modes.solution.harmonics.iter().enumerate() {
+        let c = sector_factor(harmonic, modes.sector.sectors);
+        for (e, (shape, &eigenvalue)) in harmonic
+            .shapes
+            .iter()
+            .zip(&harmonic.eigenvalues)
+            .enumerate()
+        {
+            let w = [
+                contact_amplitude(harmonic, shape, node_count, &probe, probe.radial),
+                contact_amplitude(harmonic, shape, node_count, &probe, [0.0, 0.0, 1.0]),
+            ];
+            let product = |j: usize, l: usize| c * (w[j] * w[l].conj()).re;
+            terms.push(ReceptanceTerm {
+                omega: eigenvalue.max(0.0).sqrt(),
+                damping_ratio: damping.ratio(modes.modes[position[&(k, e)]].harmonic),
+                products: [
+                    [product(0, 0), product(0, 1)],
+                    [product(1, 0), product(1, 1)],
+                ],
+            });
+        }
+    }
+    Ok(terms)
 }
 
 /// `out = alpha (a^T b)`, or `out += ...` with `accumulate`.
@@ -465,6 +536,39 @@ pub fn perforated_noise(
     })
 }
 
+/// The expected sound power of one design over several phase realisations of the force
+/// (`noises`, one per realisation, of the same design and bands): each band's power is the
+/// mean of the realisations' (L_A,W is then that of the mean spectrum, not a mean of
+/// levels), each mode's share its mean A-weighted energy over the total. `None` for no
+/// realisation.
+pub fn mean_over_realisations(noises: &[PerforatedNoise]) -> Option<PerforatedNoise> {
+    let first = noises.first()?;
+    let count = noises.len() as f64;
+    let band_power: Vec<f64> = (0..first.bands.len())
+        .map(|b| noises.iter().map(|n| n.band_power_w[b]).sum::<f64>() / count)
+        .collect();
+    // A mode's A-weighted energy in realisation r: its share times the total, 10^(L/10).
+    let mut mode_energy = vec![0.0; first.mode_shares.len()];
+    for noise in noises {
+        let total = 10f64.powf(noise.law / 10.0);
+        for (energy, share) in mode_energy.iter_mut().zip(&noise.mode_shares) {
+            *energy += share * total;
+        }
+    }
+    let total: f64 = mode_energy.iter().sum();
+    let swl = power_levels(&band_power);
+    let swl_a = a_weighted(&first.bands, &swl);
+    Some(PerforatedNoise {
+        bands: first.bands.clone(),
+        band_power_w: band_power,
+        law: energy_sum(&swl_a),
+        swl,
+        swl_a,
+        mode_shares: mode_energy.iter().map(|e| e / total).collect(),
+        ..first.clone()
+    })
+}
+
 /// The rms normal velocity of every surface triangle of the whole wheel over the bands.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SurfaceVelocity {
@@ -533,7 +637,7 @@ pub fn surface_velocity(
         for (k, harmonic) in harmonics.iter().enumerate() {
             let (re, im) = &contact[k];
             let (sin, cos) = (f64::from(harmonic.harmonic) * alpha * f64::from(s)).sin_cos();
-            let c = response.sector_factor(harmonic);
+            let c = sector_factor(harmonic, modes.sector.sectors);
             for e in 0..harmonic.eigenvalues.len() {
                 for i in 0..count {
                     gamma[(i, first_column[k] + e)] = c * (re[(i, e)] * cos - im[(i, e)] * sin);
@@ -565,7 +669,8 @@ pub fn surface_velocity(
 mod tests {
     use super::*;
     use crate::acoustics::contact_force::tests::quick_config;
-    use crate::acoustics::contact_force::{ContactForceConfig, contact_force};
+    use crate::acoustics::contact_force::{ContactForceConfig, contact_force, contact_forces};
+    use crate::acoustics::wheel_noise::{modal_receptance, wheel_point_receptance};
     use crate::fe::material::Material;
     use crate::perforated::base::BaseWeb;
     use crate::perforated::modal::cyclic_modes;
@@ -615,6 +720,127 @@ mod tests {
             }
         }
         (time, lines)
+    }
+
+    #[test]
+    fn the_3d_point_receptance_of_the_base_wheel_is_the_axisymmetric_models() {
+        // The unperforated base wheel: its 3D modes' receptance at the contact against the
+        // axisymmetric model's (Eq. 2.6), both over the modes below 1.5 kHz with 5 %
+        // damping (broad peaks, so the coarse 3D mesh's frequency error of about 1 % moves
+        // a peak by well under 1 dB); radial, axial and cross terms.
+        let base = BaseWheel::template(BaseWeb::Curved).unwrap();
+        let material = Material::steel();
+        let damping = uniform_damping(0.05);
+        let modes = PerforatedModes::compute(
+            &base,
+            &PerforationScheme::none(),
+            &material,
+            &coarse_options(1500.0, true),
+        )
+        .unwrap();
+        let terms = design_receptance_terms(&modes, &base, &damping).unwrap();
+        assert_eq!(terms.len(), modes.modes.len());
+        let modal = ModalOptions {
+            max_element_size: 0.01,
+            modes: ModeSelection::Below {
+                frequency_hz: 1500.0,
+            },
+            damping,
+            ..ModalOptions::default()
+        };
+        let axisymmetric = WheelModel::new(&base.section, &material, &modal)
+            .unwrap()
+            .solve()
+            .unwrap()
+            .modes;
+        let db = |z: Complex64| 20.0 * z.norm().log10();
+        for step in 0..45 {
+            let f = 100.0 + 25.0 * f64::from(step);
+            let omega = TAU * f;
+            let solid = modal_receptance(terms.iter().copied(), omega);
+            let section = wheel_point_receptance(&axisymmetric, omega);
+            for (j, k) in [(0, 0), (1, 1), (0, 1)] {
+                let difference = db(solid[j][k]) - db(section[j][k]);
+                // The cross term passes through zero between peaks: compared where it is
+                // not small beside the direct terms.
+                let relevant = j == k
+                    || section[0][1].norm() > 0.1 * (section[0][0] * section[1][1]).norm().sqrt();
+                if relevant {
+                    assert!(
+                        difference.abs() < 1.0,
+                        "{f} Hz, term ({j}, {k}): 3D {} against {} ({difference:.2} dB)",
+                        solid[j][k],
+                        section[j][k]
+                    );
+                    // The same sign convention: the phases agree.
+                    assert!(
+                        (solid[j][k] * section[j][k].conj()).re > 0.0,
+                        "{f} Hz, term ({j}, {k})"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_phases_move_only_the_response_from_rest_and_the_mean_is_the_energy_mean() {
+        let base = BaseWheel::template(BaseWeb::Straight).unwrap();
+        let scheme = PerforationScheme::with_default_phases(&[(4, 0.3, 0.04)]);
+        let material = Material::steel();
+        let modes =
+            PerforatedModes::compute(&base, &scheme, &material, &coarse_options(1500.0, true))
+                .unwrap();
+        let forces = contact_forces(
+            &ContactForceConfig {
+                realisations: 3,
+                ..quick_config()
+            },
+            &base.section,
+            &material,
+        )
+        .unwrap();
+        let spread = |laws: &[f64]| {
+            laws.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - laws.iter().copied().fold(f64::INFINITY, f64::min)
+        };
+        for (start, damping) in [
+            (ResponseStart::Periodic, Some(uniform_damping(0.01))),
+            (ResponseStart::Rest, None),
+        ] {
+            let options = PerforatedNoiseOptions {
+                damping,
+                start,
+                last_band: 36,
+                ..PerforatedNoiseOptions::default()
+            };
+            let noises: Vec<PerforatedNoise> = forces
+                .iter()
+                .map(|force| perforated_noise(&modes, &base, force, &options).unwrap())
+                .collect();
+            let laws: Vec<f64> = noises.iter().map(|n| n.law).collect();
+            let mean = mean_over_realisations(&noises).unwrap();
+            // Second formulation: the energy mean of the realisations' levels.
+            let energy_mean = 10.0
+                * (laws.iter().map(|l| 10f64.powf(l / 10.0)).sum::<f64>() / laws.len() as f64)
+                    .log10();
+            assert!((mean.law - energy_mean).abs() < 1e-9, "{start:?}");
+            assert!((mean.mode_shares.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+            match start {
+                // On the periodic steady state each line drives its own frequency: the
+                // power is |H F|^2 line by line, blind to the phases.
+                ResponseStart::Periodic => {
+                    assert!(spread(&laws) < 1e-6, "{laws:?}");
+                    for noise in &noises {
+                        for (a, b) in noise.band_power_w.iter().zip(&noises[0].band_power_w) {
+                            assert!((a / b - 1.0).abs() < 1e-8);
+                        }
+                    }
+                }
+                // From rest, undamped: the ring-up of each mode depends on how the lines
+                // near it beat, so the phases move the level.
+                ResponseStart::Rest => assert!(spread(&laws) > 0.05, "{laws:?}"),
+            }
+        }
     }
 
     #[test]

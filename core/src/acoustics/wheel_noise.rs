@@ -252,22 +252,54 @@ impl ContactReceptance {
     }
 }
 
-/// The vertical (radial) and lateral (axial) wheel point receptance at `omega` of modes
-/// with unit modal mass (Eq. 2.6).
-pub fn wheel_point_receptance(modes: &[Mode], omega: f64) -> [[Complex64; 2]; 2] {
+/// One mode's term of a wheel point receptance (Eq. 2.6): its natural frequency [rad/s],
+/// damping ratio and the products `psi_j psi_k` of its unit-modal-mass amplitudes at the
+/// contact (j, k: 0 radial, 1 axial).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReceptanceTerm {
+    pub omega: f64,
+    pub damping_ratio: f64,
+    pub products: [[f64; 2]; 2],
+}
+
+/// The vertical (radial) and lateral (axial) point receptance at `omega` of a sum of modal
+/// terms (Eq. 2.6).
+pub fn modal_receptance(
+    terms: impl IntoIterator<Item = ReceptanceTerm>,
+    omega: f64,
+) -> [[Complex64; 2]; 2] {
     let mut hw = [[Complex64::new(0.0, 0.0); 2]; 2];
-    for m in modes {
-        let wm = 2.0 * PI * m.frequency_hz;
-        let factor =
-            Complex64::new(wm * wm - omega * omega, 2.0 * m.damping_ratio * wm * omega).inv();
-        let psi = [m.contact.radial, m.contact.axial];
-        for j in 0..2 {
-            for k in 0..2 {
-                hw[j][k] += factor * (psi[j] * psi[k]);
+    for term in terms {
+        let wm = term.omega;
+        let factor = Complex64::new(
+            wm * wm - omega * omega,
+            2.0 * term.damping_ratio * wm * omega,
+        )
+        .inv();
+        for (row, products) in hw.iter_mut().zip(&term.products) {
+            for (h, product) in row.iter_mut().zip(products) {
+                *h += factor * product;
             }
         }
     }
     hw
+}
+
+/// The vertical (radial) and lateral (axial) wheel point receptance at `omega` of modes
+/// with unit modal mass (Eq. 2.6).
+pub fn wheel_point_receptance(modes: &[Mode], omega: f64) -> [[Complex64; 2]; 2] {
+    let terms = modes.iter().map(|m| {
+        let psi = [m.contact.radial, m.contact.axial];
+        ReceptanceTerm {
+            omega: 2.0 * PI * m.frequency_hz,
+            damping_ratio: m.damping_ratio,
+            products: [
+                [psi[0] * psi[0], psi[0] * psi[1]],
+                [psi[1] * psi[0], psi[1] * psi[1]],
+            ],
+        }
+    });
+    modal_receptance(terms, omega)
 }
 
 /// The vertical and lateral contact forces per unit vertical roughness, `F = H_sys^-1 (r,

@@ -27,10 +27,26 @@
 //! the outer: `X = X_min + X_l (X_max - X_min)`.
 //!
 //! The contact force is built once per evaluator (once per worker and config) and cached per
-//! process by its inputs, so every worker of a run applies the same signal.
+//! process by its inputs, so every worker of a run applies the same signal. With
+//! `force.realisations` R > 1 every design is driven by R signals of the same spectrum
+//! (phases from seeds `force.seed` to `force.seed + R - 1`) and `law_dba` is the L_A,W of
+//! the mean band powers, the expected sound power of a random-phase roughness; each
+//! realisation's L_A,W is recorded as `law_dba_seed<s>` and their range as
+//! `law_dba_range`. With `force.coupling = "each_design"` the roughness is coupled to each
+//! design's own point receptance (its 3D modes, `acoustics::perforated_noise::
+//! design_receptance_terms`) instead of the base wheel's, and the design's force is
+//! recorded as `force_rms_n`, beside the design's L_A,W under the base wheel's force
+//! (`law_dba_base_wheel_force`, its mean; `law_dba_base_wheel_force_seed<s>`, the first
+//! realisation's, the thesis's one-signal objective).
 
-use crate::acoustics::contact_force::{ContactForce, ContactForceConfig, contact_force};
-use crate::acoustics::perforated_noise::{PerforatedNoiseOptions, perforated_noise};
+use crate::acoustics::contact_force::{
+    ContactForce, ContactForceConfig, ContactForceLines, ForceCoupling, contact_force_lines,
+};
+use crate::acoustics::perforated_noise::{
+    PerforatedNoise, PerforatedNoiseOptions, design_receptance_terms, mean_over_realisations,
+    perforated_noise,
+};
+use crate::acoustics::wheel_noise::modal_receptance;
 use crate::evaluation::{Evaluator, Objectives, Outcome};
 use crate::fe::material::Material;
 use crate::field::FieldError;
@@ -211,15 +227,23 @@ impl Objectives for PerforatedObjectives {
     }
 }
 
-/// Forces kept per process (one per study config; 0.5 MB each at the defaults).
-static FORCES: ProcessCache<ContactForce> = ProcessCache::new(4);
+/// A study's force: its lines (to couple to a design) and their realisations on the base
+/// wheel.
+struct StudyForce {
+    lines: ContactForceLines,
+    base_wheel: Vec<ContactForce>,
+}
+
+/// Forces kept per process (one per study config; 0.5 MB per realisation at the
+/// defaults).
+static FORCES: ProcessCache<StudyForce> = ProcessCache::new(4);
 
 /// Evaluates perforation genomes.
 pub struct PerforatedWheelEvaluator {
     config: PerforatedProblemConfig,
     base: BaseWheel,
     material: Material,
-    force: Arc<ContactForce>,
+    force: Arc<StudyForce>,
 }
 
 impl PerforatedWheelEvaluator {
@@ -233,7 +257,14 @@ impl PerforatedWheelEvaluator {
         let force = FORCES
             .get_or_compute(
                 format!("{:?}|{:?}|{material:?}", config.force, config.web),
-                || contact_force(&config.force, &base.section, &material),
+                || {
+                    contact_force_lines(&config.force, &base.section, &material).map(|lines| {
+                        StudyForce {
+                            base_wheel: lines.realisations(&config.force),
+                            lines,
+                        }
+                    })
+                },
             )
             .map_err(|e| FieldError::new("force", e.to_string()))?;
         Ok(Self {
@@ -244,9 +275,33 @@ impl PerforatedWheelEvaluator {
         })
     }
 
-    /// The force every design is driven with.
+    /// The force on the base wheel (the first realisation: the configured seed); every
+    /// design's unless `force.coupling = "each_design"`.
     pub fn force(&self) -> &ContactForce {
-        &self.force
+        &self.force.base_wheel[0]
+    }
+
+    /// The sound power of `modes` averaged over `forces` (mean band powers) and each
+    /// force's L_A,W; errors as the outcome's message.
+    fn mean_noise(
+        &self,
+        modes: &PerforatedModes,
+        forces: &[ContactForce],
+    ) -> Result<(PerforatedNoise, Vec<f64>), String> {
+        let noises = forces
+            .iter()
+            .map(|force| perforated_noise(modes, &self.base, force, &self.config.noise))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| format!("sound power: {e}"))?;
+        let laws = noises.iter().map(|n| n.law).collect();
+        match mean_over_realisations(&noises) {
+            Some(noise) if noise.law.is_finite() => Ok((noise, laws)),
+            Some(noise) => Err(format!(
+                "the wheel's sound power is not finite ({})",
+                noise.law
+            )),
+            None => Err("no realisation of the contact force".into()),
+        }
     }
 }
 
@@ -297,15 +352,29 @@ impl Evaluator for PerforatedWheelEvaluator {
                 ],
             };
         }
-        let noise = match perforated_noise(&modes, &self.base, &self.force, &self.config.noise) {
-            Ok(noise) if noise.law.is_finite() => noise,
-            Ok(noise) => {
-                return Outcome::error(format!(
-                    "the wheel's sound power is not finite ({})",
-                    noise.law
-                ));
+        let design_forces;
+        let forces = match self.config.force.coupling {
+            ForceCoupling::BaseWheel => &self.force.base_wheel,
+            ForceCoupling::EachDesign => {
+                let terms = match design_receptance_terms(
+                    &modes,
+                    &self.base,
+                    &self.config.force.wheel_modal.damping,
+                ) {
+                    Ok(terms) => terms,
+                    Err(e) => return Outcome::error(format!("the design's receptance: {e}")),
+                };
+                design_forces = self
+                    .force
+                    .lines
+                    .coupled_to(|omega| modal_receptance(terms.iter().copied(), omega))
+                    .realisations(&self.config.force);
+                &design_forces
             }
-            Err(e) => return Outcome::error(format!("sound power: {e}")),
+        };
+        let (noise, realised_laws) = match self.mean_noise(&modes, forces) {
+            Ok(noise) => noise,
+            Err(message) => return Outcome::error(message),
         };
         let count: usize = modes.modes.iter().map(|m| if m.pair { 2 } else { 1 }).sum();
         let objectives = PerforatedObjectives {
@@ -325,6 +394,31 @@ impl Evaluator for PerforatedWheelEvaluator {
             diagnostics.push((format!("mode{}_hz", k + 1), mode.frequency_hz));
             diagnostics.push((format!("mode{}_harmonic", k + 1), f64::from(mode.harmonic)));
             diagnostics.push((format!("mode{}_share", k + 1), share));
+        }
+        if realised_laws.len() > 1 {
+            for (r, law) in realised_laws.iter().enumerate() {
+                let seed = self.config.force.seed.wrapping_add(r as u64);
+                diagnostics.push((format!("law_dba_seed{seed}"), *law));
+            }
+            let (low, high) = realised_laws
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &l| {
+                    (lo.min(l), hi.max(l))
+                });
+            diagnostics.push(("law_dba_range".into(), high - low));
+        }
+        if self.config.force.coupling == ForceCoupling::EachDesign {
+            diagnostics.push(("force_rms_n".into(), forces[0].rms()));
+            // The same design under the base wheel's force, for comparison.
+            let (fixed, fixed_laws) = match self.mean_noise(&modes, &self.force.base_wheel) {
+                Ok(noise) => noise,
+                Err(message) => return Outcome::error(message),
+            };
+            diagnostics.push(("law_dba_base_wheel_force".into(), fixed.law));
+            diagnostics.push((
+                format!("law_dba_base_wheel_force_seed{}", self.config.force.seed),
+                fixed_laws[0],
+            ));
         }
         diagnostics.push(("sectors".into(), f64::from(modes.sector.sectors)));
         diagnostics.extend([
@@ -394,6 +488,15 @@ mod tests {
         let mut wrong = genes(1);
         wrong.genes[2].upper = 1.5;
         assert_eq!(check_genes(&wrong).unwrap_err().field, "genes[2].upper");
+    }
+
+    /// The recorded value `name` among `diagnostics`.
+    fn diagnostic(diagnostics: &[(String, f64)], name: &str) -> f64 {
+        diagnostics
+            .iter()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("no diagnostic {name}"))
+            .1
     }
 
     #[test]
@@ -473,7 +576,7 @@ mod tests {
         let removed = unperforated_mass - mass;
         assert!((4.3..5.5).contains(&removed), "{removed} kg");
         assert!(modes >= 8.0);
-        let value = |name: &str| diagnostics.iter().find(|(n, _)| n == name).unwrap().1;
+        let value = |name: &str| diagnostic(&diagnostics, name);
         assert_eq!(value("sectors"), 6.0);
         assert!(value("mode1_share") >= value("mode2_share"));
         assert_eq!(
@@ -490,6 +593,55 @@ mod tests {
                 objectives: objectives.clone(),
                 diagnostics: diagnostics.clone()
             }
+        );
+        // The same design with other force options: its objectives and diagnostics.
+        let with_force = |force: ContactForceConfig| {
+            let evaluator = PerforatedWheelEvaluator::new(PerforatedProblemConfig {
+                force,
+                ..config.clone()
+            })
+            .unwrap();
+            match evaluator.evaluate(&[1.0, 6.0, 0.3, 0.03]) {
+                Outcome::Feasible {
+                    objectives,
+                    diagnostics,
+                } => (objectives, diagnostics),
+                other => panic!("a feasible design: {other:?}"),
+            }
+        };
+        // Two phase realisations: the first is the one-signal design's, and law_dba the
+        // energy mean of the two L_A,W (the mean band powers' level).
+        let (mean_objectives, mean_diagnostics) = with_force(ContactForceConfig {
+            realisations: 2,
+            ..config.force.clone()
+        });
+        let mean_value = |name: &str| diagnostic(&mean_diagnostics, name);
+        assert_eq!(mean_value("law_dba_seed1"), law);
+        let second = mean_value("law_dba_seed2");
+        let energy_mean =
+            10.0 * ((10f64.powf(law / 10.0) + 10f64.powf(second / 10.0)) / 2.0).log10();
+        assert!(
+            (mean_objectives[0] - energy_mean).abs() < 1e-9,
+            "{} against {energy_mean}",
+            mean_objectives[0]
+        );
+        assert!((mean_value("law_dba_range") - (law - second).abs()).abs() < 1e-12);
+        assert_ne!(law, second, "another seed, another response from rest");
+        // Each design's own force: another L_A,W, with the base wheel's force's beside it
+        // equal to the one-force evaluator's.
+        let (coupled_objectives, coupled_diagnostics) = with_force(ContactForceConfig {
+            coupling: ForceCoupling::EachDesign,
+            ..config.force.clone()
+        });
+        let coupled_value = |name: &str| diagnostic(&coupled_diagnostics, name);
+        assert_eq!(coupled_value("law_dba_base_wheel_force"), law);
+        assert_eq!(coupled_value("law_dba_base_wheel_force_seed1"), law);
+        assert_ne!(coupled_objectives[0], law);
+        let rms = coupled_value("force_rms_n");
+        let base_rms = evaluator.force().rms();
+        assert!(
+            (rms / base_rms - 1.0).abs() < 0.2,
+            "the design's force {rms} N rms, the base wheel's {base_rms}"
         );
         // Sixteen holes of 45 mm on a 0.2 m circle touch: the death penalty with a reason.
         match evaluator.evaluate(&[1.0, 16.0, 0.0, 0.045]) {
