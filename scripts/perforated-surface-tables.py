@@ -1,18 +1,21 @@
 #!/usr/bin/env python3
 """Tables of a perforation response surface whose designs were evaluated over several
 phase realisations of the contact force (`force.realisations` > 1, e.g.
-configs/perforated-straight-8-phases.toml): the mean-power L_A,W (the objective), the
-first realisation's L_A,W (the one-signal surface of the thesis's method), the range over
-the realisations, and the difference from the unperforated base wheel.
+configs/perforated-straight-own-force.toml): the mean-power L_A,W (the objective), the
+range over the realisations, the difference from the unperforated base wheel, the
+fatigue margin, and, for a run with `coupling = "each_design"`, the same under the base
+wheel's force (its mean, and its first realisation: the thesis's one-signal surface).
 
 Usage:
-    scripts/perforated-surface-tables.py RUN_DIR BASE_NOISE_DIR [--pair X1:R1]
+    scripts/perforated-surface-tables.py RUN_DIR BASE_NOISE_DIR [BASE_FIXED_NOISE_DIR]
 
-RUN_DIR is the response-surface run directory (its evaluations.csv), one layer swept;
-BASE_NOISE_DIR a `quietwheel-master perforated-noise --scheme none` report of the same
-base wheel with the same [force] options (its noise.json gives the base's mean and
-per-realisation L_A,W). Prints Markdown tables, rows R_1 descending, columns X_1 in m.
-Only the Python standard library is used.
+RUN_DIR is the response-surface run directory (its evaluations.csv), one layer swept
+over X1 and R1. BASE_NOISE_DIR is a `quietwheel-master perforated-noise --scheme none`
+report of the same base wheel with the run's [modal] and [force] options (its noise.json
+gives the base's objective and, with each design's own force, its L_A,W under the base
+wheel's force); BASE_FIXED_NOISE_DIR the same with `coupling = "base_wheel"` (the base's
+first realisation under its own force, for the one-signal surface). Prints Markdown
+tables, rows R_1 descending, columns X_1 in m. Only the Python standard library is used.
 """
 
 import csv
@@ -23,16 +26,15 @@ import statistics
 import sys
 from pathlib import Path
 
-
 # The one-layer X band of Table 3.1: the X1 gene is the position 0..1 within it.
 X_BAND = (0.2, 0.4)
 
 
-def read_designs(run_dir: Path, a: str, b: str):
+def read_designs(run_dir: Path):
     designs = {}
     with open(run_dir / "evaluations.csv", newline="") as f:
         for row in csv.DictReader(f):
-            key = (float(row[a]), float(row[b]))
+            key = (float(row["X1"]), float(row["R1"]))
             if row["status"] != "feasible":
                 designs[key] = None
                 continue
@@ -42,10 +44,17 @@ def read_designs(run_dir: Path, a: str, b: str):
                 for k, v in diagnostics.items()
                 if (m := re.fullmatch(r"law_dba_seed(\d+)", k))
             )
+            fixed_first = [
+                v
+                for k, v in diagnostics.items()
+                if re.fullmatch(r"law_dba_base_wheel_force_seed\d+", k)
+            ]
             designs[key] = {
                 "mean": float(row["law_dba"]),
                 "seeds": [v for _, v in seeds],
                 "margin": float(row["fatigue_margin"]),
+                "fixed_mean": diagnostics.get("law_dba_base_wheel_force"),
+                "fixed_first": fixed_first[0] if fixed_first else None,
             }
     return designs
 
@@ -65,78 +74,75 @@ def table(title, xs, rs, value, digits=2):
 
 def main():
     args = sys.argv[1:]
-    pair = "X1:R1"
-    if "--pair" in args:
-        i = args.index("--pair")
-        pair = args[i + 1]
-        del args[i : i + 2]
-    if len(args) != 2:
+    if len(args) not in (2, 3):
         sys.exit(__doc__)
     run_dir, base_dir = Path(args[0]), Path(args[1])
-    a, b = pair.split(":")
-    designs = read_designs(run_dir, a, b)
+    designs = read_designs(run_dir)
     base = json.loads((base_dir / "noise.json").read_text())
-    base_mean = base["law_dba"]
-    base_seeds = base.get("law_dba_by_realisation", [base_mean])
+    base_value = {
+        "mean": base["law_dba"],
+        "fixed_mean": base.get("law_dba_base_wheel_force"),
+        "fixed_first": None,
+    }
+    if len(args) == 3:
+        fixed = json.loads((Path(args[2]) / "noise.json").read_text())
+        base_value["fixed_first"] = fixed["law_dba_by_realisation"][0]
     lo, hi = X_BAND
     positions = sorted({k[0] for k in designs})
     radii = sorted({k[1] for k in designs})
     xs = [lo + p * (hi - lo) for p in positions]
     by_x = dict(zip(xs, positions))
 
-    def get(x, r):
-        return designs.get((by_x[x], r))
-
-    def field(name):
+    def field(name, relative=False):
         def value(x, r):
-            d = get(x, r)
+            d = designs.get((by_x[x], r))
             if d is None:
                 return None
-            if name == "mean":
-                return d["mean"]
-            if name == "seed1":
-                return d["seeds"][0]
             if name == "range":
                 return max(d["seeds"]) - min(d["seeds"])
-            if name == "delta_mean":
-                return d["mean"] - base_mean
-            if name == "delta_seed1":
-                return d["seeds"][0] - base_seeds[0]
-            if name == "margin":
-                return d["margin"]
-            raise KeyError(name)
+            v = d[name]
+            if v is None:
+                return None
+            return v - base_value[name] if relative else v
 
         return value
 
-    feasible = [(k, d) for k, d in designs.items() if d is not None]
+    feasible = [d for d in designs.values() if d is not None]
     print(
-        f"{len(designs)} designs, {len(feasible)} feasible; base wheel L_A,W "
-        f"{base_mean:.2f} dB(A) (mean power of {len(base_seeds)} realisations), "
-        f"first realisation {base_seeds[0]:.2f}\n"
+        f"{len(designs)} designs, {len(feasible)} feasible; base wheel: "
+        + ", ".join(f"{k} {v:.2f}" for k, v in base_value.items() if v is not None)
+        + " dB(A)\n"
     )
-    for name, title in [
-        ("mean", "L_A,W of the mean band powers [dB(A)]"),
-        ("delta_mean", "Mean-power L_A,W minus the base wheel's [dB(A)]"),
-        ("seed1", "First realisation's L_A,W (the one-signal surface) [dB(A)]"),
-        ("range", "Range of L_A,W over the realisations [dB(A)]"),
-        ("margin", "EN 13979-1 margin"),
-    ]:
-        print(table(title, xs, radii, field(name)))
-    for name, label in [("mean", "mean power"), ("seed1", "first realisation")]:
+    quantities = [("mean", "the run's objective: L_A,W of the mean band powers")]
+    if feasible and feasible[0]["fixed_mean"] is not None:
+        quantities.append(("fixed_mean", "under the base wheel's force, mean power"))
+    if feasible and feasible[0]["fixed_first"] is not None:
+        quantities.append(("fixed_first", "under the base wheel's force, first realisation"))
+    for name, title in quantities:
+        print(table(f"{title} [dB(A)]", xs, radii, field(name)))
+        if base_value[name] is not None:
+            print(table(f"{title}, minus the base wheel's [dB(A)]", xs, radii, field(name, True)))
+    print(table("Range of L_A,W over the realisations [dB(A)]", xs, radii, field("range")))
+    print(table("EN 13979-1 margin", xs, radii, field("margin")))
+    for name, title in quantities:
         v = field(name)
         cells = [(v(x, r), x, r) for x in xs for r in radii if v(x, r) is not None]
         best = min(cells)
-        base_value = base_mean if name == "mean" else base_seeds[0]
-        quieter = sum(1 for c in cells if c[0] < base_value)
-        print(
-            f"{label}: minimum {best[0]:.2f} dB(A) at (X_1, R_1) = ({best[1]:.3f}, "
-            f"{best[2]:.4f}) m, {best[0] - base_value:+.2f} against the base; "
-            f"{quieter} of {len(cells)} feasible cells below the base"
+        line = (
+            f"{title}: minimum {best[0]:.2f} dB(A) at (X_1, R_1) = ({best[1]:.3f}, "
+            f"{best[2]:.4f}) m"
         )
-    ranges = [max(d["seeds"]) - min(d["seeds"]) for _, d in feasible]
-    spreads = [statistics.stdev(d["seeds"]) for _, d in feasible if len(d["seeds"]) > 1]
+        if base_value[name] is not None:
+            quieter = sum(1 for c in cells if c[0] < base_value[name])
+            line += (
+                f", {best[0] - base_value[name]:+.2f} against the base; {quieter} of "
+                f"{len(cells)} feasible cells below the base"
+            )
+        print(line)
+    ranges = [max(d["seeds"]) - min(d["seeds"]) for d in feasible]
+    spreads = [statistics.stdev(d["seeds"]) for d in feasible if len(d["seeds"]) > 1]
     if spreads:
-        n = len(feasible[0][1]["seeds"])
+        n = len(feasible[0]["seeds"])
         print(
             f"over the realisations: range median {statistics.median(ranges):.2f}, "
             f"largest {max(ranges):.2f} dB(A); standard deviation of one realisation "

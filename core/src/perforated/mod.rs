@@ -3,9 +3,11 @@
 //! quadratic wedges ([`mesh`]), the modal analysis by cyclic symmetry ([`modal`]) and the
 //! identification of its modes ([`identify`]), its radiating surface and contact point
 //! ([`surface`]), and the EN 13979-1 fatigue check on the modal analysis's factors
-//! ([`fatigue`]). [`PerforatedModes`] runs them in turn.
+//! ([`fatigue`]). [`PerforatedModes`] runs them in turn, and corrects the frequencies for
+//! the mesh's error from the base wheel when asked ([`correction`]).
 
 pub mod base;
+pub mod correction;
 pub mod fatigue;
 pub mod identify;
 pub mod mesh;
@@ -17,6 +19,7 @@ use crate::fe::material::Material;
 use crate::field::FieldError;
 use crate::wheel::fatigue::FatigueConfig;
 use base::BaseWheel;
+use correction::{BaseCorrection, FrequencyCorrectionOptions};
 use fatigue::{FatigueLoads, SolidFatigue, fatigue_check};
 use identify::{ModeClass, flange_face_line, identify};
 use mesh::{SectorMesh, SolidMeshError, SolidMeshOptions, sector_mesh};
@@ -41,6 +44,9 @@ pub struct PerforatedModalOptions {
     /// Solve one sector per harmonic where the scheme has a common factor (true), or
     /// always the whole wheel (the reference path).
     pub cyclic_symmetry: bool,
+    /// Scale the frequencies by the base wheel's ratio of an axisymmetric reference to
+    /// this mesh ([`correction`]); absent: the mesh's own frequencies.
+    pub frequency_correction: Option<FrequencyCorrectionOptions>,
 }
 
 impl Default for PerforatedModalOptions {
@@ -50,6 +56,7 @@ impl Default for PerforatedModalOptions {
             ligament: 0.01,
             max_frequency: MAX_MODE_FREQUENCY,
             cyclic_symmetry: true,
+            frequency_correction: None,
         }
     }
 }
@@ -73,6 +80,11 @@ impl PerforatedModalOptions {
                     self.max_frequency
                 ),
             ));
+        }
+        if let Some(correction) = &self.frequency_correction {
+            correction
+                .validate()
+                .map_err(|e| e.within("frequency_correction"))?;
         }
         Ok(())
     }
@@ -110,6 +122,8 @@ pub enum PerforatedError {
     Option(FieldError),
     #[error("fatigue check: {0}")]
     Fatigue(String),
+    #[error("frequency correction: {0}")]
+    Correction(String),
 }
 
 // By hand, not `#[from]`: the message carries the reason, and a source besides would
@@ -210,6 +224,9 @@ impl PerforatedModes {
         let mut modes = Self::identified(base, sector, solution);
         modes.mesh_time = mesh_time;
         modes.solve_time = solve_time;
+        if let Some(reference) = &options.frequency_correction {
+            modes = BaseCorrection::of(base, material, options, reference)?.apply(base, modes);
+        }
         Ok((modes, check))
     }
 
