@@ -210,7 +210,7 @@ mod tests {
     use super::*;
     use crate::perforated::base::BaseWeb;
     use crate::perforated::mesh::SolidMeshOptions;
-    use crate::perforated::tests::coarse_options;
+    use crate::perforated::tests::{axisymmetric_frequencies, coarse_options};
 
     /// Every mode of the wheel, a pair twice, ascending [Hz].
     fn spectrum(modes: &PerforatedModes) -> Vec<f64> {
@@ -247,28 +247,7 @@ mod tests {
         };
         // The unperforated base corrected is the axisymmetric reference mode by mode (to
         // the 3D mesh's split of a degenerate pair into two real modes, merged below 1e-4).
-        let reference = WheelModel::new(
-            &base.section,
-            &material,
-            &ModalOptions {
-                max_element_size: 0.005,
-                modes: ModeSelection::Below {
-                    frequency_hz: max_frequency,
-                },
-                ..ModalOptions::default()
-            },
-        )
-        .unwrap()
-        .solve()
-        .unwrap();
-        let mut axisymmetric: Vec<f64> = reference
-            .modes
-            .iter()
-            .flat_map(|m| {
-                std::iter::repeat_n(m.frequency_hz, if m.nodal_diameters == 0 { 1 } else { 2 })
-            })
-            .collect();
-        axisymmetric.sort_by(f64::total_cmp);
+        let axisymmetric = axisymmetric_frequencies(&base, 0.005, max_frequency);
         let base_corrected = spectrum(
             &PerforatedModes::compute(&base, &PerforationScheme::none(), &material, &corrected)
                 .unwrap(),

@@ -4,7 +4,8 @@ use super::*;
 use crate::wheel::modal::{ModalOptions, ModeSelection, WheelModel};
 use mesh::SolidMeshOptions;
 
-fn axisymmetric_frequencies(base: &BaseWheel, h: f64, max_frequency: f64) -> Vec<f64> {
+/// Every mode of the axisymmetric model below `max_frequency`, a pair twice, ascending [Hz].
+pub(crate) fn axisymmetric_frequencies(base: &BaseWheel, h: f64, max_frequency: f64) -> Vec<f64> {
     let options = ModalOptions {
         max_element_size: h,
         max_harmonic: 40,
