@@ -93,8 +93,13 @@ impl BaseCorrection {
             cyclic_symmetry: true,
             ..options.clone()
         };
+        // The base by its section and web band (its finely divided outline follows from
+        // them and would make a long key for every design).
         CORRECTIONS.get_or_compute(
-            format!("{base:?}|{material:?}|{uncorrected:?}|{reference:?}"),
+            format!(
+                "{:?}|{}|{}|{material:?}|{uncorrected:?}|{reference:?}",
+                base.section, base.web_inner_radius, base.web_outer_radius
+            ),
             || Self::new(base, material, &uncorrected, reference),
         )
     }
